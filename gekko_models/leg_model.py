@@ -47,10 +47,10 @@ velocities unknowns of the problem), the body drag of eq. 1 relative to the air 
 vehicle's power in flight as E_dot (:func:`add_rotor_energy`), and in :func:`add_bounds` the vehicle's motor-speed
 and lean limits, currents >= 0 behind a plain ESC, and
 
-3. *the corridor*: the leg stays within ``altitude_band`` of its straight line, across the track and along it.
-   Hovering is the cheapest state of the paper's models, so their optimum keeps to the line unbidden; with the
-   realistic model, flying at the minimum-power speed costs less than hovering, and a slow leg's optimum loiters
-   off the line instead of flying the leg.
+3. *the corridor*: the leg stays within ``altitude_band`` of its straight line, across the track and along it,
+   and never flies back along it. Hovering is the cheapest state of the paper's models, so their optimum keeps to
+   the line unbidden; with the realistic model, flying at the minimum-power speed costs less than hovering, and a
+   slow leg's optimum loiters off the line, or back and forth along it, instead of flying the leg.
 
 Legs then start and end holding position in the wind (:func:`rest_at_leg_ends`), leaning into it.
 
@@ -72,8 +72,8 @@ import numpy as np
 from .energy_models import PAPER, EnergyModel, hover_power, uses_flight_state
 from .params import QuadrotorParams
 from .profile import FlightProfile
-from .realistic import (MathOps, RestState, RotorFlightState, Wind, check_wind, gekko_ops, realistic_constants,
-                        rest_state)
+from .realistic import (MATH, MathOps, RestState, RotorFlightState, Wind, check_wind, gekko_ops,
+                        realistic_constants, rest_state)
 from .validation import InputError
 
 if TYPE_CHECKING:   # gekko is imported when a model is built, not with the package
@@ -273,15 +273,38 @@ def add_flight_state(m: GEKKO, p: QuadrotorParams, x: LegVariables, settings: Le
     """The realistic model's view of the leg (modelling notes section 10): the disc normal of eq. 1
     (:func:`disc_normal`), the velocity relative to the air ``v - wind`` (``settings.wind``), and each motor's
     current ``(Q + J omega_dot + T_f + D_f omega) / K_T`` with the momentum-theory torque ``Q`` in that air
-    (``gekko_models.realistic.motor_currents_A``), all as intermediates computed once per time point."""
+    (``gekko_models.realistic.motor_currents_A``), computed once per time point. The normal's vertical part (the
+    cosine of the tilt) and the currents are variables bound to their expressions, so that :func:`add_bounds`
+    bounds them as variables, which IPOPT handles directly (as inequality constraints they took three times the
+    iterations on a leg of the corrected [8] vehicle); the rest are intermediates. Initial guess: holding
+    position."""
     model = settings.energy_model
     ops = leg_ops(m, p, settings)
-    normal = tuple(m.Intermediate(n) for n in disc_normal(m, x.ang))
+    rest = rest_at_leg_ends(p, model, settings.wind)
     wind = settings.wind.vector
+    rest_normal = (math.cos(rest.phi_rad) * math.sin(rest.theta_rad), -math.sin(rest.phi_rad),
+                   math.cos(rest.phi_rad) * math.cos(rest.theta_rad))
+    n = disc_normal(m, x.ang)
+    normal = (m.Intermediate(n[0]), m.Intermediate(n[1]), _variable_for(m, n[2], rest_normal[2]))
     air = tuple(m.Intermediate(x.vel[k] - wind[k]) for k in range(3))
     rotors = RotorFlightState(omega=x.w, omega_dot=x.wd, disc_normal=normal, air_velocity=air)
-    currents = tuple(m.Intermediate(i) for i in model.motor_currents_function(p, ops)(rotors))
+    hold = RotorFlightState((rest.omega_radps,) * 4, (0.0,) * 4, rest_normal, tuple(-w for w in wind))
+    guesses = model.motor_currents_function(p, MATH)(hold)
+    currents = tuple(_variable_for(m, i, guess) for i, guess in zip(model.motor_currents_function(p, ops)(rotors),
+                                                                   guesses))
     return FlightState(rotors, currents)
+
+
+#: How fast (m/s) a realistic leg may drift back along its line. Zero would make the bound active where the leg
+#: starts and ends at rest, which IPOPT handles badly (a 30 m leg at 5 m/s went from 44 iterations to past 400).
+BACKWARD_MPS = 0.1
+
+
+def _variable_for(m: GEKKO, expression: Any, guess: float) -> GKVariable:
+    """A variable equal to ``expression`` at every time point, starting at ``guess``: a quantity to be bounded."""
+    v = m.Var(value=guess)
+    m.Equation(v == expression)
+    return v
 
 
 def leg_ops(m: GEKKO, p: QuadrotorParams, settings: LegSettings) -> MathOps:
@@ -313,10 +336,11 @@ def add_bounds(m: GEKKO, p: QuadrotorParams, p0: np.ndarray, p1: np.ndarray, x: 
     the disc normal); with a plain ESC motor currents >= 0: no rotor slows down faster than it coasts (the ESC
     cannot brake it), so no braking can be booked as free; and departure 3, the corridor: the leg stays within
     ``altitude_band`` of its straight line across the track (horizontally) and along it (before the start, beyond
-    the end). The paper's models make hovering the cheapest state and their optimum keeps to the line without it;
-    with the realistic model flying at the minimum-power speed is cheaper than hovering, and a slow leg's optimum
-    leaves the line to loiter (a 30 m leg at 2 m/s flew a loop 7 m to the side at 7 m/s), which is not the leg
-    the mission flies.
+    the end), and never flies back along it. The paper's models make hovering the cheapest state and their
+    optimum keeps to the line without it; with the realistic model flying at the minimum-power speed is cheaper
+    than hovering, and a slow leg's optimum leaves the line to loiter (a 30 m leg at 2 m/s flew a loop 7 m to the
+    side at 7 m/s; in the corridor, a 37 m leg at 1 m/s flew back and forth along it, 3.7 % below the leg flown
+    forward, and took IPOPT past 400 iterations), which is not the leg the mission flies.
     """
     s = settings
     z = x.pos[2]
@@ -335,17 +359,21 @@ def add_bounds(m: GEKKO, p: QuadrotorParams, p0: np.ndarray, p1: np.ndarray, x: 
             m.Equation(tau >= -s.torque_max)
     if flight is None:
         return
-    m.Equation(flight.rotors.disc_normal[2] >= math.cos(math.radians(p.max_tilt_deg)))
+    flight.rotors.disc_normal[2].LOWER = math.cos(math.radians(p.max_tilt_deg))
     if not p.regenerative_esc:
-        m.Equations([i >= 0.0 for i in flight.currents])
+        for i in flight.currents:
+            i.LOWER = 0.0
     track = p1[:2] - p0[:2]
     length = float(np.hypot(*track))
     ux, uy = (float(track[0]) / length, float(track[1]) / length) if length > 0 else (1.0, 0.0)   # vertical: a square
     dx, dy = x.pos[0] - float(p0[0]), x.pos[1] - float(p0[1])
-    along = m.Intermediate(ux * dx + uy * dy)
-    across = m.Intermediate(uy * dx - ux * dy)
-    m.Equations([along >= -s.altitude_band, along <= length + s.altitude_band,
-                 across >= -s.altitude_band, across <= s.altitude_band])
+    along = _variable_for(m, ux * dx + uy * dy, 0.0)
+    across = _variable_for(m, uy * dx - ux * dy, 0.0)
+    along.LOWER, along.UPPER = -s.altitude_band, length + s.altitude_band
+    across.LOWER, across.UPPER = -s.altitude_band, s.altitude_band
+    if length > 0:
+        progress = _variable_for(m, ux * x.vel[0] + uy * x.vel[1], 0.0)
+        progress.LOWER = -BACKWARD_MPS
 
 
 def add_rigid_body_dynamics(m: GEKKO, p: QuadrotorParams, x: LegVariables, forces: ThrustAndTorques,

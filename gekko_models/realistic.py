@@ -453,7 +453,8 @@ class TrimPoint:
     power. ``limits`` names what the vehicle cannot hold: ``"thrust"`` (the thrust would have to point down: a
     descent faster than the body falls), ``"tilt"`` (lean beyond ``max_tilt_deg``), ``"motor"`` (rotor speed
     beyond ``omega_max``). Beyond a tilt or motor limit ``power_W`` is what the flight would cost without the
-    limit; without a steady flight (``"thrust"``) it is NaN. ``parts_W``: the power's parts (realistic model)."""
+    limit; without a steady flight (``"thrust"``) it is NaN. ``parts_W``: the power's parts (realistic model).
+    ``disc_normal``: the thrust's direction, x east, y north, z up (None without a steady flight)."""
 
     speed_mps: float
     climb_mps: float
@@ -466,6 +467,7 @@ class TrimPoint:
     limits: tuple[str, ...]
     vortex_ring: bool
     parts_W: dict[str, float] | None = None
+    disc_normal: tuple[float, float, float] | None = None
 
     @property
     def feasible(self) -> bool:
@@ -522,12 +524,12 @@ def trim(p: QuadrotorParams, model: Any, speed_mps: float, climb_mps: float = 0.
     if not realistic:
         power = 4.0 * float(model.rotor_power_function(p)(omega, 0.0))
         return TrimPoint(speed_mps, climb_mps, course_deg, air_speed, thrust, tilt_deg, omega, power, limits,
-                         vortex_ring)
+                         vortex_ring, disc_normal=n)
     state = RotorFlightState((omega,) * 4, (0.0,) * 4, n, v)
     power = float(vehicle_power_W(c, state, MATH))
     if any(accel_mps2):
         return TrimPoint(speed_mps, climb_mps, course_deg, air_speed, thrust, tilt_deg, omega, power, limits,
-                         vortex_ring)
+                         vortex_ring, disc_normal=n)
     t_r = thrust / 4.0
     vi = induced_velocity(t_r / (2.0 * c.air_density_kgpm3 * c.disc_area_m2), v_par2, v_perp, MATH)
     parts = {"induced": 4.0 * c.kappa * t_r * vi,
@@ -537,7 +539,7 @@ def trim(p: QuadrotorParams, model: Any, speed_mps: float, climb_mps: float = 0.
              "avionics": c.avionics_power_W}
     parts["motor_and_esc"] = power - sum(parts.values())
     return TrimPoint(speed_mps, climb_mps, course_deg, air_speed, thrust, tilt_deg, omega, power, limits,
-                     vortex_ring, parts)
+                     vortex_ring, parts, n)
 
 
 @dataclass(frozen=True)
@@ -600,19 +602,16 @@ class RestState:
 
 
 def rest_state(p: QuadrotorParams, wind: Wind = Wind()) -> RestState:
-    """:class:`RestState` of vehicle ``p`` in ``wind``: the thrust ``T n = m g z - 1/2 rho f |w| w`` (eq. 1 at rest,
-    the air velocity minus the wind ``w``), every rotor at ``sqrt(T / (4 k_b))``, and the Euler angles of eq. 1 at
-    yaw zero that turn the body z axis ``(c phi s theta, -s phi, c phi c theta)`` onto ``n``. Raises an
-    InputError when holding position needs more than the tilt or motor limit."""
+    """:class:`RestState` of vehicle ``p`` in ``wind``: the :func:`trim` at zero ground speed (the thrust
+    ``T n = m g z - 1/2 rho f |w| w`` of eq. 1 at rest, the air velocity minus the wind ``w``), every rotor at
+    ``sqrt(T / (4 k_b))``, and the Euler angles of eq. 1 at yaw zero that turn the body z axis
+    ``(c phi s theta, -s phi, c phi c theta)`` onto ``n``. Raises an InputError when holding position needs more
+    than the tilt or motor limit."""
     point = trim(p, REALISTIC, 0.0, 0.0, wind=wind)
     if not point.feasible:
         raise InputError(f"holding position in a wind of {wind.speed_mps:g} m/s needs {_needs(p, point)}")
-    wx, wy, _ = wind.vector
-    c = realistic_constants(p)
-    k = 0.5 * c.air_density_kgpm3 * c.drag_area_m2 * math.sqrt(wx * wx + wy * wy + SPEED_EPS_MPS**2)
-    nx, ny, nz = -k * wx, -k * wy, c.weight_N
-    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
-    return RestState(math.asin(-ny / norm) + 0.0, math.atan2(nx, nz) + 0.0, point.omega_radps)
+    nx, ny, nz = point.disc_normal
+    return RestState(math.asin(-ny) + 0.0, math.atan2(nx, nz) + 0.0, point.omega_radps)
 
 
 def _needs(p: QuadrotorParams, point: TrimPoint) -> str:

@@ -53,8 +53,9 @@ def test_a_realistic_leg_solves_and_holds_up_against_the_physics(iris, legs_by_s
     assert np.allclose(sol.position[:, -1], (20.0, 0.0, 5.0), atol=1e-6)
     assert np.allclose(sol.attitude[:, -1], 0.0, atol=1e-6)
     assert np.allclose(sol.omega[:, -1], rest_state(iris).omega_radps, rtol=1e-6)
-    # the corridor keeps the leg on its line
+    # the corridor keeps the leg on its line, flown forward (drifting back at most 0.1 m/s)
     assert np.all(np.abs(sol.position[1]) <= 0.5 + 1e-6)
+    assert np.all(np.diff(sol.position[0]) >= -0.1 * np.diff(sol.t) - 1e-6)
     # flown open loop through eq. 1 with drag, the rotor speeds arrive, and the power integrates to the same energy
     again = reintegrate_leg(iris, sol, START, (20.0, 0.0, 5.0), REALISTIC)
     assert again.position_error_m < 0.5 and again.velocity_error_mps < 0.3
@@ -163,7 +164,9 @@ def test_the_paper_model_gets_none_of_the_realistic_pieces(iris):
         text, rich = _apm(paper), _apm(realistic)
         assert "sqrt" not in text and "sqrt" in rich
         count = lambda apm: len(re.findall(r"^\s*v\d+", apm.split("End Variables")[0], re.M))   # noqa: E731
-        assert count(rich) == count(text) + 4 * 1          # the four induced velocities are the only new unknowns
+        # the only new unknowns: four induced velocities, four motor currents, the tilt's cosine, the corridor's two
+        # coordinates and the speed along it
+        assert count(rich) == count(text) + 4 + 4 + 1 + 3
         assert all(v.UPPER == 3000.0 for v in x.w)
     finally:
         remove_model(paper)
