@@ -16,8 +16,14 @@ from paper_repro import config
 from paper_repro.pipeline.costs import (COLUMNS, LegCache, LegCostEngine, cache_folder, cache_key, canonical_leg,
                                         compute_costs, read_costs_csv)
 from paper_repro.pipeline.map import map_from_dict
+from paper_repro.testing import sub_map
 
-REFERENCE_CSV = Path(__file__).parents[1] / "reference" / "costs_paper_v1.csv"
+REFERENCE = Path(__file__).parents[1] / "reference"
+REFERENCE_CSV = REFERENCE / "costs_paper_v1.csv"
+# The same matrix at today's leg-problem defaults, and with reference [8]'s electrical model (tests/reference/README.md)
+PAPER_V2_CSV, MORBIDI_CSV = REFERENCE / "costs_paper_v2.csv", REFERENCE / "costs_morbidi_v1.csv"
+# IPOPT gives the same bytes run to run and on 1 or 2 workers; the tolerance leaves room for another BLAS only
+REGRESSION_RTOL = 1e-6
 SETTINGS = LegSettings(speed=1.0)
 
 
@@ -66,6 +72,29 @@ def test_matches_stored_reference(paper_costs):
     assert set(fresh) == set(zip(ref.waypoint_i, ref.waypoint_f))
     for a, c, b in zip(ref.waypoint_i, ref.cost_J, ref.waypoint_f):
         assert fresh[a, b] == pytest.approx(c, rel=5e-3), f"{a}->{b}"
+
+
+@pytest.mark.slow
+def test_the_paper_model_costs_are_what_they_were(paper_costs):
+    """Issue 11 item 7: the realistic model added nothing to the paper model's leg problem."""
+    ref = read_costs_csv(PAPER_V2_CSV)
+    fresh = _by_leg(paper_costs.table)
+    assert set(fresh) == set(zip(ref.waypoint_i, ref.waypoint_f))
+    for a, c, b in zip(ref.waypoint_i, ref.cost_J, ref.waypoint_f):
+        assert fresh[a, b] == pytest.approx(c, rel=REGRESSION_RTOL), f"{a}->{b}"
+
+
+@pytest.mark.slow
+def test_the_morbidi_model_costs_are_what_they_were(paper_map, params, tmp_path):
+    """Issue 11 item 7 for reference [8]'s electrical model, on the start and two plots (its 30, 36 and 6 m legs)."""
+    ref = _by_leg(read_costs_csv(MORBIDI_CSV))
+    small = sub_map(paper_map, 2)
+    fresh = LegCostEngine(tmp_path / "cache", workers=2, progress=False).costs(
+        small, params, LegSettings(speed=1.0, energy_model=MORBIDI))
+    legs = _by_leg(fresh.table)
+    assert len(legs) == 4                  # S->P1, S->P2, P1->P2, P2->P1
+    for (a, b), c in legs.items():
+        assert c == pytest.approx(ref[a, b], rel=REGRESSION_RTOL), f"{a}->{b}"
 
 
 @pytest.mark.slow
