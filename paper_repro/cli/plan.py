@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -27,9 +28,11 @@ from paper_repro.field.export import (DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, E
                                       MissionOptions)
 from paper_repro.field.geodesy import require_origin
 from paper_repro.field.pareto import DEFAULT_SPEEDS, parse_objective
-from paper_repro.field.plan import (EXPORT_DT, Exports, FieldSource, ParetoRequest, PlanRequest, PlanResult,
-                                    check_export_paths, is_map, plan_mission)
-from paper_repro.field.sorties import DEFAULT_RESERVE, PLAN_SIM_DT, AutopilotProfile, FlightSpec
+from paper_repro.field.plan import (AUTO_SURROGATE_MIN_PLOTS, EXPORT_DT, LEG_COSTS, Exports, FieldSource,
+                                    ParetoRequest, PlanRequest, PlanResult, check_export_paths, is_map, plan_mission,
+                                    timing_breakdown)
+from paper_repro.field.sorties import (DEFAULT_RESERVE, DEFAULT_SORTIES, PLAN_SIM_DT, SORTIE_METHODS,
+                                      AutopilotProfile, FlightSpec)
 from paper_repro.field.sources import DEFAULT_HEIGHT, MAX_TAKEOFF_DISTANCE
 from paper_repro.fileio import check_output_path
 from paper_repro.pipeline.battery import load_battery
@@ -37,12 +40,14 @@ from paper_repro.pipeline.map import MissionMap
 from paper_repro.pipeline.route import AUTO_EXACT_MAX, MAX_TIME_LIMIT_S, METHODS, check_time_limit
 from paper_repro.pipeline.simulation import MAX_SIM_DT, check_sim_dt, check_steps, max_steps
 from paper_repro.pipeline.trajectory import check_samples, max_samples, shortest_route_s
+from paper_repro.timing import recording, stage
 
 DEFAULT_BATTERY = config.PARAMS_DIR / "phantom2_pack.yaml"
 # Field defaults: the vehicle whose power level the paper's tables imply (the calibrated set, 464 W hover; reference
 # [8]'s 734 W would leave a 5.2 Ah pack about 3 minutes) on a Phantom 2 pack, at the paper's Test 3 speed.
 DEFAULT_PARAMS = config.CALIBRATED_PARAMS
 DEFAULT_SPEED = 2.0
+MAX_MERGE_M = 0.05         # m: --merge-legs beyond a few centimetres would merge legs that differ in kind
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -75,10 +80,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--neighbours", type=int, default=DEFAULT_NEIGHBOURS,
                    help=f"candidate legs per plot above {AUTO_EXACT_MAX} plots: the k nearest plots "
                         f"(default {DEFAULT_NEIGHBOURS}; 0 = all legs)")
+    p.add_argument("--merge-legs", type=float, default=0.0, metavar="METRES",
+                   help="legs whose offsets agree within this many metres share one exact solve (grid layouts; "
+                        "default 0: every distinct leg solved)")
+    p.add_argument("--leg-costs", choices=LEG_COSTS, default="auto",
+                   help="exact: every leg solved; surrogate: level legs from a fit to a few exact solves "
+                        "(paper_repro.pipeline.costs.surrogate, its worst held-out error on stderr); auto: the "
+                        f"surrogate above {AUTO_SURROGATE_MIN_PLOTS} plots where it applies (the paper's and [8]'s "
+                        "energy models in still air), else exact (default auto)")
     p.add_argument("--method", choices=METHODS, default="auto", help="route method (default auto)")
     p.add_argument("--time-limit", type=float, default=None,
                    help=f"time limit of the hgs or ortools route search in s, CPU seconds for hgs (large fields; "
-                        f"default 2 + n/20 for n plots), at most {MAX_TIME_LIMIT_S:g}")
+                        f"default 2 + n/20 for n plots), at most {MAX_TIME_LIMIT_S:g}; also of each --sorties vrp "
+                        f"search, in wall seconds (without it: a fixed number of iterations per plot)")
+    p.add_argument("--sorties", choices=SORTIE_METHODS, default=DEFAULT_SORTIES,
+                   help="how the plots are split into battery sorties when one pack cannot fly the tour: vrp (a "
+                        "vehicle-routing problem solved by PyVRP: a fixed number of iterations per plot, or "
+                        "--time-limit seconds if given) or split (the best split of giant tours into consecutive "
+                        "segments); every sortie is verified by simulation either way (default %(default)s)")
     p.add_argument("--sim-dt", type=float, default=PLAN_SIM_DT,
                    help=f"RK4 step of the verification flights in s, in (0, {MAX_SIM_DT:g}] (default "
                         f"{PLAN_SIM_DT:g}); a flight takes at most {max_steps():.2g} steps (the memory available)")
@@ -142,6 +161,8 @@ def _check_args(args: argparse.Namespace) -> None:
         positive(args.height, "--height")
     if args.neighbours < 0:
         raise InputError(f"--neighbours must be >= 0, got {args.neighbours}")
+    if not (math.isfinite(args.merge_legs) and 0.0 <= args.merge_legs <= MAX_MERGE_M):
+        raise InputError(f"--merge-legs must be in [0, {MAX_MERGE_M:g}] m, got {args.merge_legs!r}")
     if args.capacity is not None:
         positive(args.capacity, "--capacity")
     check_time_limit(args.time_limit, "--time-limit")
@@ -184,10 +205,24 @@ def _check_sizes(args: argparse.Namespace, mission: MissionMap, pareto: ParetoRe
 # --- run -------------------------------------------------------------------------------------------------------
 
 def run(args: argparse.Namespace) -> int:
-    tic = time.perf_counter()
+    with recording() as times:
+        tic = time.perf_counter()
+        result, vehicle = _run(args)
+        wall = time.perf_counter() - tic
+    for model in result.surrogates:
+        print(f"paper-repro plan: {model.describe()}", file=sys.stderr)
+    if args.json:
+        print_json({**result.summary(wall, timing_breakdown(times, wall)), "vehicle": vehicle})
+    else:
+        _print_table(result, wall, vehicle, timing_breakdown(times, wall))
+    return 0
+
+
+def _run(args: argparse.Namespace) -> tuple[PlanResult, dict]:
     _check_args(args)
     options = _mission_options(args)
-    field = _source(args).load()
+    with stage("load"):
+        field = _source(args).load()
     if args.export:
         require_origin(field.mission)
     params, battery = params_from_args(args), load_battery(args.battery)
@@ -205,23 +240,19 @@ def run(args: argparse.Namespace) -> int:
     _check_sizes(args, field.mission, pareto)
     request = PlanRequest(field, spec, args.battery_soc, neighbours=args.neighbours, method=args.method,
                           time_limit_s=args.time_limit, pareto=pareto,
-                          exports=Exports(tuple(Path(f) for f in args.export), options, args.dt))
+                          exports=Exports(tuple(Path(f) for f in args.export), options, args.dt),
+                          sorties=args.sorties, leg_costs=args.leg_costs, merge_m=args.merge_legs)
+    request.uses_surrogate()                # refused here, before the engine starts, where it does not apply
     with engine_from_args(args) as engine:
         result = plan_mission(request, engine)
-    wall = time.perf_counter() - tic
-    vehicle = vehicle_summary(args, params)
-    if args.json:
-        print_json({**result.summary(wall), "vehicle": vehicle})
-    else:
-        _print_table(result, wall, vehicle)
-    return 0
+    return result, vehicle_summary(args, params)
 
 
 def _pct(x: float | None) -> str:
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f} %"
 
 
-def _print_table(result: PlanResult, wall: float, vehicle: dict) -> None:
+def _print_table(result: PlanResult, wall: float, vehicle: dict, timing: dict[str, float] | None = None) -> None:
     mission, fp, swept = result.field.mission, result.plan, result.sweep
     plan, c = fp.plan, fp.costs
     tour = plan.tour
@@ -240,7 +271,9 @@ def _print_table(result: PlanResult, wall: float, vehicle: dict) -> None:
     for k, s in enumerate(plan.sorties, start=1):
         print(f"  {k:>6} {len(s.plots):>5} {_pct(s.start_soc):>9} {_pct(s.end_soc):>8} {s.energy_J / 1e3:>10.2f} "
               f"{s.duration_s:>8.1f}  {'yes' if s.verified else 'no'}")
-    if not plan.feasible_single_flight:
+    if not plan.feasible_single_flight and plan.split_of == "vrp":
+        print("  sorties: the vehicle-routing problem's routes (PyVRP), each verified")
+    elif not plan.feasible_single_flight:
         print(f"  sorties: the best verified split into consecutive segments of the {plan.split_of}")
     print(f"  total: {len(plan.sorties)} sorties, {plan.battery_swaps} battery swaps"
           f"{'' if plan.initial_battery_used else ' (the initial pack is replaced first)'}, "
@@ -262,4 +295,5 @@ def _print_table(result: PlanResult, wall: float, vehicle: dict) -> None:
         print(f"  missions: {result.missions[0].describe()}")
     for w in result.written:
         print(f"  -> {w}")
-    print(f"  wall time {wall:.1f} s")
+    print(f"  wall time {wall:.1f} s" + ("" if timing is None else ": " + ", ".join(
+        f"{k} {v:.1f} s" for k, v in timing.items() if k != "wall" and v >= 0.05)))

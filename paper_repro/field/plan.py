@@ -20,17 +20,29 @@ from typing import Sequence
 
 from paper_repro import config
 from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS
-from paper_repro.field.export import PLAN_FORMATS, MissionOptions, MissionRoute, build_route, export_mission
+from paper_repro.field.export import (PLAN_FORMATS, MissionOptions, MissionRoute, SortieNote, build_route,
+                                      export_mission)
 from paper_repro.field.pareto import Objective, ParetoSweep, plot_front, sweep
-from paper_repro.field.sorties import FieldPlan, FlightSpec, plan_field
+from paper_repro.field.sorties import DEFAULT_SORTIES, FieldPlan, FlightSpec, plan_field
 from paper_repro.field.sources import DEFAULT_HEIGHT, Field, read_field
 from paper_repro.errors import InputError
 from paper_repro.fileio import atomic_write, atomic_write_text, check_output_path, output_batch, safe_file_name
 from paper_repro.pipeline.costs import LegCostEngine
+from paper_repro.pipeline.costs.surrogate import LegSurrogate, SurrogateDesign, SurrogateEngine, check_settings
 from paper_repro.pipeline.map import load_map
 from paper_repro.pipeline.trajectory import plan_trajectory
+from paper_repro.timing import stage
 
 EXPORT_DT = 0.1            # s, sampling step of the .csv trajectory export
+LEG_COSTS = ("auto", "exact", "surrogate")
+# leg_costs 'auto': the surrogate above this many plots, where exact solves take many minutes (the 200-plot trial,
+# data/fields/trial_200.geojson, has 899 distinct candidate legs), when the energy model and the air allow it
+AUTO_SURROGATE_MIN_PLOTS = 100
+# The plan's surrogate design: the module default, 6 lengths x 2 headings (12 fit + 5 held-out solves). On the
+# 200-plot trial (4-128 m) its worst error against all 239 distinct exact candidate legs was 3.6e-6 of the leg
+# energy, and the plan the same as with exact costs; 4 lengths (8 + 3 solves, 5.4e-5) saved about 8 s but changed
+# the tour, and the giant-tour split's energy by +2.0 % (the sorties' energy is that sensitive to near-ties).
+PLAN_SURROGATE_DESIGN = SurrogateDesign()
 MAP_SUFFIXES = (".yaml", ".yml")
 FIELD_SUFFIXES = (".geojson", ".json", ".csv")
 
@@ -84,8 +96,8 @@ class ParetoRequest:
 @dataclass(frozen=True)
 class PlanRequest:
     """What :func:`plan_mission` plans: ``field`` flown as ``spec`` says from a first pack at ``soc0``, the route
-    searched on the candidate legs of ``neighbours`` by ``method``; ``pareto`` sweeps the speed instead of flying
-    ``spec``'s."""
+    searched on the candidate legs of ``neighbours`` by ``method``, sorties made by ``sorties`` ('split' or 'vrp',
+    ``sorties.plan_field``); ``pareto`` sweeps the speed instead of flying ``spec``'s."""
     field: Field
     spec: FlightSpec
     soc0: float = 1.0
@@ -94,6 +106,34 @@ class PlanRequest:
     time_limit_s: float | None = None
     pareto: ParetoRequest | None = None
     exports: Exports = Exports()
+    sorties: str = DEFAULT_SORTIES
+    leg_costs: str = "exact"
+    """'exact' (every leg solved), 'surrogate' (``costs.surrogate``: level legs from a fit, refused where it does
+    not apply) or 'auto' (the surrogate above ``AUTO_SURROGATE_MIN_PLOTS`` plots where it applies)."""
+    merge_m: float = 0.0
+    """legs whose canonical offsets agree within this many metres share one exact solve (``LegCostEngine``)."""
+
+    def uses_surrogate(self) -> bool:
+        """Whether the leg costs come from the surrogate (:attr:`leg_costs`)."""
+        if self.leg_costs not in LEG_COSTS:
+            raise InputError(f"leg costs must be one of {', '.join(LEG_COSTS)}, got {self.leg_costs!r}")
+        if self.leg_costs == "exact":
+            return False
+        try:
+            check_settings(self.spec.settings)
+        except InputError:
+            if self.leg_costs == "surrogate":
+                raise
+            return False
+        return self.leg_costs == "surrogate" or len(self.field.mission.plot_ids) > AUTO_SURROGATE_MIN_PLOTS
+
+    def engine(self, engine: LegCostEngine) -> LegCostEngine:
+        """``engine`` with this request's merging, as a :class:`SurrogateEngine` when :meth:`uses_surrogate`."""
+        fields = dict(cache_dir=engine.cache_dir, workers=engine.workers, executor=engine.executor,
+                      progress=engine.progress, merge_m=self.merge_m)
+        if self.uses_surrogate():
+            return SurrogateEngine(**fields, design=PLAN_SURROGATE_DESIGN)
+        return LegCostEngine(**fields)
 
 
 @dataclass(frozen=True)
@@ -105,9 +145,12 @@ class PlanResult:
     sweep: ParetoSweep | None
     written: tuple[str, ...]
     missions: tuple[MissionRoute, ...] = ()
+    surrogates: tuple[LegSurrogate, ...] = ()
+    """the surrogate fits the leg costs came from (none: exact); each use shows :meth:`LegSurrogate.describe`."""
 
-    def summary(self, wall_s: float) -> dict:
-        """The ``--json`` summary; ``wall_s``: the run's wall time."""
+    def summary(self, wall_s: float, timing: dict[str, float] | None = None) -> dict:
+        """The ``--json`` summary; ``wall_s``: the run's wall time; ``timing``: its :func:`timing_breakdown`
+        (the key ``timing``, left out when None)."""
         mission, fp, swept = self.field.mission, self.plan, self.sweep
         plan, listed = fp.plan, fp.listed
         out = {"field": mission.name, "source": mission.source, "plots": len(mission.plot_ids),
@@ -127,6 +170,12 @@ class PlanResult:
                "missions": [{**m.to_dict(), "pack": s.pack, "start_soc": s.start_soc, "end_soc": s.end_soc}
                             for m, s in zip(self.missions, plan.sorties)],
                "exports": list(self.written), "wall_s": round(wall_s, 3)}
+        out["leg_costs"] = "surrogate" if self.surrogates else "exact"
+        out["surrogate"] = [{"fit_solves": len(m.fit_points), "held_out_solves": len(m.held_out),
+                             "length_range_m": list(m.length_range), "max_held_out_error": m.max_error}
+                            for m in self.surrogates]
+        if timing is not None:
+            out["timing"] = timing
         if swept is not None:
             table = swept.table.astype(object).where(swept.table.notna(), None)
             out["pareto"] = {"objective": str(swept.objective),
@@ -178,8 +227,31 @@ def pareto_plot_path(field_name: str, plot_path: Path | None = None) -> Path:
     return Path(plot_path) if plot_path else config.RESULTS_DIR / f"{safe_file_name(field_name, 'field')}-pareto.png"
 
 
+STAGES = ("load", "leg costs", "route", "sortie split", "verification flights", "export")
+
+
+def timing_breakdown(times: dict[str, float], wall_s: float) -> dict[str, float]:
+    """Seconds by stage of a run recorded by ``timing.recording`` around :func:`plan_mission`: :data:`STAGES`
+    (``sortie split``: planning time outside the leg costs, the route searches and the verification flights, i.e.
+    the estimate and the dynamic programme), ``other`` (the rest of the wall time: imports, the summary) and
+    ``wall``."""
+    inner = sum(times.get(k, 0.0) for k in ("leg costs", "route", "verification flights"))
+    staged = {"load": times.get("load", 0.0), "leg costs": times.get("leg costs", 0.0),
+              "route": times.get("route", 0.0), "sortie split": max(0.0, times.get("planning", 0.0) - inner),
+              "verification flights": times.get("verification flights", 0.0), "export": times.get("export", 0.0)}
+    out = {k: round(v, 3) for k, v in staged.items()}
+    out["other"] = round(max(0.0, wall_s - sum(staged.values())), 3)
+    out["wall"] = round(wall_s, 3)
+    return out
+
+
 def write_exports(field: Field, fp: FieldPlan, exports: Exports) -> list[str]:
     """Build every mission file's content first (so a bad one fails before anything is written), then write."""
+    with stage("export"):
+        return _write_exports(field, fp, exports)
+
+
+def _write_exports(field: Field, fp: FieldPlan, exports: Exports) -> list[str]:
     mission, sorties = field.mission, fp.plan.sorties
     jobs = []
     for path, k in export_paths(exports.files, len(sorties)):
@@ -189,12 +261,14 @@ def write_exports(field: Field, fp: FieldPlan, exports: Exports) -> list[str]:
             traj = plan_trajectory(mission, order, fp.settings.speed, fp.settings.pt).sample(exports.dt_s).to_frame()
         else:
             build_route(mission, order, speed=fp.settings.speed, options=exports.mission)
-        jobs.append((path, order, traj))
+        jobs.append((path, k, traj))
     pages = [(path, _map_page(field, fp)) for path in exports.files if path.suffix.lower() in PLAN_FORMATS]
     with output_batch():        # all the files or none (fileio.output_batch)
-        for path, order, traj in jobs:
+        for path, k, traj in jobs:
+            order = sorties[k].order
             export_mission(path, mission, order, speed=fp.settings.speed, options=exports.mission,
-                           outlines=field.outlines, trajectory=traj)
+                           outlines=field.outlines, trajectory=traj,
+                           sortie=SortieNote.of(sorties[k], k + 1, len(sorties), fp.spec.battery))
         for path, text in pages:
             atomic_write_text(path, text)
     return [str(p) for p, _, _ in jobs] + [str(p) for p, _ in pages]
@@ -204,20 +278,22 @@ def plan_mission(request: PlanRequest, engine: LegCostEngine = LegCostEngine()) 
     """Plan ``request.field`` (``plan_field``, or every point of the sweep), leg costs on ``engine``, and write the
     mission files of the plan, then the sweep's PNG and CSV."""
     mission = request.field.mission
+    engine = request.engine(engine)
     kwargs = dict(neighbours=request.neighbours, method=request.method, time_limit_s=request.time_limit_s,
-                  engine=engine)
+                  engine=engine, sorties=request.sorties)
     swept, pareto = None, request.pareto
     check_export_paths(request.exports.files)                # every output before any work
     png = None if pareto is None else check_output_path(pareto_plot_path(mission.name, pareto.plot_path),
                                                         "Pareto plot")
     if pareto is not None and pareto.csv_path:
         check_output_path(pareto.csv_path, "Pareto CSV")
-    if pareto is not None:
-        swept = sweep(mission, request.spec, request.soc0, speeds=pareto.speeds, pts=pareto.pts,
-                      objective=pareto.objective, **kwargs)
-        fp = swept.chosen_plan
-    else:
-        fp = plan_field(mission, request.spec, request.soc0, **kwargs)
+    with stage("planning"):
+        if pareto is not None:
+            swept = sweep(mission, request.spec, request.soc0, speeds=pareto.speeds, pts=pareto.pts,
+                          objective=pareto.objective, **kwargs)
+            fp = swept.chosen_plan
+        else:
+            fp = plan_field(mission, request.spec, request.soc0, **kwargs)
     with output_batch():        # the mission files, the map page, the PNG and the CSV: all or none
         written = write_exports(request.field, fp, request.exports)
         if swept is not None:
@@ -227,4 +303,5 @@ def plan_mission(request: PlanRequest, engine: LegCostEngine = LegCostEngine()) 
                 atomic_write(pareto.csv_path, lambda tmp: swept.table.to_csv(tmp, index=False, float_format="%.6f"))
                 written.append(str(pareto.csv_path))
     return PlanResult(field=request.field, plan=fp, sweep=swept, written=tuple(written),
-                      missions=sortie_missions(request.field, fp, request.exports.mission))
+                      missions=sortie_missions(request.field, fp, request.exports.mission),
+                      surrogates=tuple(engine.used_models()) if isinstance(engine, SurrogateEngine) else ())

@@ -14,6 +14,17 @@ by side in that one run. One module per step; their inputs and the targets are d
   reproduce   ``paper-repro reproduce`` with an empty, then a warm cache (subprocess, temp folders)
   dask        a 30-plot irregular field's exact matrix on 1 vs 2 Dask workers; surrogate vs exact (wall, error,
               route), and the surrogate route on the paper map
+  field200    ``paper-repro plan`` on an irregular 200-plot trial from an empty cache with export: wall, per-stage
+              breakdown, load, and the energy gap to the plan with exact leg costs everywhere
+
+  scaling     ``paper-repro plan`` on trials of 50 to 2000 plots on a 2-worker Dask LocalCluster (--scheduler,
+              --neighbours): wall, peak memory of the process tree, solves, the route's gap to a 1-tree bound
+  sorties     ``paper-repro plan --sorties split`` vs ``--sorties vrp`` on the rice trial and a 200-plot trial:
+              sorties, battery swaps, simulated energy, wall
+
+Every step records the load average before and after it and the cores other processes kept busy meanwhile; a
+step whose load was above the core count is flagged, and a ratio step (targets.RATIO_STEPS) is run once more,
+both runs kept in bench.json (the quieter one reported).
 
 ``--quick`` runs every step on small inputs (a smoke test, about a minute) and writes bench_quick.{json,md}.
 """
@@ -39,14 +50,16 @@ if not __package__:
     # would shadow the dask package; import the folder as the package ``bench`` instead
     sys.path[:] = [str(HERE.parent)] + [p for p in sys.path if Path(p).resolve() != HERE]
 
-from bench.common import fmt, fmt_pct, fmt_x
-from bench.targets import MEASURES, POOL, STEPS, THRESHOLDS
+from bench.common import CORES, LoadMonitor, fmt, fmt_pct, fmt_x, quieter
+from bench.targets import MEASURES, POOL, RATIO_STEPS, STEPS, THRESHOLDS
 from paper_repro import config
 from paper_repro.fileio import atomic_write_text
 
 OPS = {">=": operator.ge, "<=": operator.le, "<": operator.lt}
-UNITS = {"x": fmt_x, "%": fmt_pct, "s": lambda v: f"{fmt(v)} s"}
-BOUNDS = {"x": lambda b: f"{b:g}", "%": lambda b: f"{100 * b:g}", "s": lambda b: f"{b:g}"}
+UNITS = {"x": fmt_x, "%": fmt_pct, "s": lambda v: f"{fmt(v)} s", "plots": lambda v: "n/a" if v is None else f"{v:d}",
+         "GiB": lambda v: f"{fmt(v)} GiB"}
+BOUNDS = {"x": lambda b: f"{b:g}", "%": lambda b: f"{100 * b:g}", "s": lambda b: f"{b:g}", "plots": lambda b: f"{b:d}",
+          "GiB": lambda b: f"{b:g}"}
 
 
 def step_module(name: str):
@@ -62,6 +75,32 @@ def run_step(name: str, quick: bool, work: Path, out_file: Path) -> None:
     result["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / kb
     result["peak_rss_children_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / kb
     out_file.write_text(json.dumps(result, indent=1, default=float))
+
+
+def measure_step(argv: list[str], out_file: Path) -> dict:
+    """Run one step's subprocess: its result with the load around it (``common.LoadMonitor.record``), or
+    ``{"error": last stderr line, ...load}``."""
+    out_file.unlink(missing_ok=True)
+    with LoadMonitor() as load:
+        done = subprocess.run(argv, capture_output=True, text=True)
+    if done.returncode != 0 or not out_file.exists():
+        return {"error": (done.stderr.strip().splitlines() or ["no output"])[-1], **load.record()}
+    return {**json.loads(out_file.read_text()), **load.record()}
+
+
+def measure_with_repeat(name: str, argv: list[str], out_file: Path) -> dict:
+    """:func:`measure_step`, run once more when the step is one of ``RATIO_STEPS`` and its load was high: then the
+    quieter run (``common.quieter``) with ``repeated`` and the other run under ``other_run``."""
+    result = measure_step(argv, out_file)
+    if "error" in result or not result["load_high"] or name not in RATIO_STEPS:
+        return result
+    print(f"bench: {name}: load {max(result['load_before'], result['load_after']):.1f} above {CORES} cores, "
+          "repeating once", file=sys.stderr, flush=True)
+    again = measure_step(argv, out_file)
+    if "error" in again:
+        return {**result, "repeated": True, "other_run": again}
+    kept, other = quieter(result, again)
+    return {**kept, "repeated": True, "other_run": other}
 
 
 def machine() -> dict:
@@ -107,21 +146,40 @@ def markdown(bench: dict) -> str:
              f"so walls include other users' load). Each step ran in its own process, one after the other; "
              f"parallel runs use {POOL} worker processes.", "", "## Targets", "",
              "| target | measured | met |", "|---|---|---|"]
-    for name, value, ok in targets(r):
+    for t, (name, value, ok) in zip(THRESHOLDS, targets(r)):
+        step = res.get(MEASURES[t["measure"]][0], {})
+        value += f" (load high: {load_text(step)})" if step.get("load_high") else ""
         lines.append(f"| {name} | {value} | {'yes' if ok else 'no' if ok is not None else 'n/a'} |")
     for name in STEPS:
         if name in res and "error" not in res[name]:
             lines += step_module(name).section(res)
-    lines += ["", "## (g) Peak memory per step", "", "| step | wall s | peak RSS MB (step) | peak RSS MB (largest "
-              "child: pool worker, solver, subprocess) |", "|---|---|---|---|"]
+    lines += ["", "## (g) Peak memory and load per step", "", "| step | wall s | peak RSS MB (step) | peak RSS MB "
+              "(largest child: pool worker, solver, subprocess) | load before / after (cores busy with other "
+              "processes) |", "|---|---|---|---|---|"]
     for name in STEPS:
         d = res.get(name, {})
         if "error" in d:
-            lines.append(f"| {name} | failed: {d['error']} | | |")
+            lines.append(f"| {name} | failed: {d['error']} | | | {load_text(d)} |")
         elif d:
+            other = d.get("other_run", {})
+            took = other.get("error") or f"{other.get('step_wall_s', float('nan')):.1f} s"
+            rerun = "" if not d.get("repeated") else f"; repeated, the other run: {took} at {load_text(other)}"
             lines.append(f"| {name} | {d['step_wall_s']:.1f} | {d['peak_rss_mb']:.0f} | "
-                         f"{d['peak_rss_children_mb']:.0f} |")
+                         f"{d['peak_rss_children_mb']:.0f} | {load_text(d)}{rerun} |")
+    lines += ["", f"Load: the 1-minute load average before and after the step, HIGH above the {CORES} cores (a "
+              f"step flagged so measured beside other jobs; one whose headline is a ratio, {', '.join(RATIO_STEPS)}, "
+              "is run once more and the quieter run reported); cores busy with other processes: the machine's "
+              "busy CPU time during the step less the step's own, over its wall time."]
     return "\n".join(lines) + "\n"
+
+
+def load_text(d: dict) -> str:
+    """'1.2 / 2.3 HIGH (0.4)': a step's load before / after, its flag, and the cores other processes kept busy."""
+    if "load_before" not in d:
+        return "n/a"
+    others = d.get("others_cpu_cores")
+    return (f"{d['load_before']:.1f} / {d['load_after']:.1f}{' HIGH' if d['load_high'] else ''}"
+            + ("" if others is None else f" ({others:.1f})"))
 
 
 def main() -> int:
@@ -149,14 +207,13 @@ def main() -> int:
             print(f"bench: {name} ...", file=sys.stderr, flush=True)
             out_file = work / f"{name}.json"
             argv = [sys.executable, str(HERE), "--step", name, "--step-out", str(out_file), "--work", str(work)]
-            done = subprocess.run(argv + (["--quick"] if args.quick else []), capture_output=True, text=True)
-            if done.returncode != 0 or not out_file.exists():
-                tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-                bench["steps"][name] = {"error": tail}
-                print(f"bench: {name} FAILED: {tail}", file=sys.stderr)
+            result = measure_with_repeat(name, argv + (["--quick"] if args.quick else []), out_file)
+            bench["steps"][name] = result
+            if "error" in result:
+                print(f"bench: {name} FAILED: {result['error']}", file=sys.stderr)
                 continue
-            bench["steps"][name] = json.loads(out_file.read_text())
-            print(f"bench: {name} done in {bench['steps'][name]['step_wall_s']:.1f} s", file=sys.stderr)
+            print(f"bench: {name} done in {result['step_wall_s']:.1f} s (load {result['load_before']:.1f} -> "
+                  f"{result['load_after']:.1f}{', HIGH' if result['load_high'] else ''})", file=sys.stderr)
     bench["machine"]["load_average_end"] = os.getloadavg()
     bench["ratios"] = ratios(bench["steps"])
     bench["targets"] = [{"target": t, "measured": v, "met": ok} for t, v, ok in targets(bench["ratios"])]

@@ -7,6 +7,9 @@ result. ``THRESHOLDS``: what those numbers are held to; a label's ``{}`` is fill
 from __future__ import annotations
 
 POOL = 2                      # worker processes of every parallel run (the machine has 2 cores)
+# steps whose headline is a ratio of two timings: run once more when their load was above the core count (both
+# runs kept, the quieter reported; scripts/bench/__main__.py)
+RATIO_STEPS = ("matrix", "route", "dask")
 ROUTE_SOLVERS = ("hgs", "hgs-quarter", "ortools", "ortools-christofides", "ortools-path-lns", "pyvrp", "vroom")
 
 # paper_plots: the paper map's start and first n plots (None: the whole map); nodes: LegSettings.nodes (None:
@@ -39,9 +42,36 @@ STEPS: dict[str, dict[str, dict]] = {
     # matrix step's inputs (its exact costs are in that step's cache)
     "dask": {"full": {"plots": 30, "seed": 2024, "nodes": None},
              "quick": {"plots": 6, "seed": 2024, "nodes": 11}},
+    # paper-repro plan on scripts/make_trial_field.py's trial (seed 0 at 200 plots: data/fields/trial_200.geojson)
+    # from an empty cache with a .plan export, against --leg-costs exact on one worker (legs within merge_m share a
+    # solve; its cache kept in results/reference_cache); fast_args: the timed run's options beyond the defaults
+    "field200": {"full": {"plots": 200, "seed": 0, "fast_args": (), "merge_m": 0.001,
+                          "reference_cache": "cache-field200-exact"},
+                 "quick": {"plots": 12, "seed": 0, "fast_args": ("--leg-costs", "surrogate"), "merge_m": 0.001,
+                           "reference_cache": "cache-field12-exact"}},
+    # paper-repro plan on make_trial_field.py's trials of each size, legs on a LocalCluster of `workers` Dask workers
+    # (--scheduler), --neighbours candidate legs; a size past timeout_s (or failing) stops the larger ones; the
+    # route's gap to the 1-tree bound up to gap_up_to plots; takeoff "centre": the take-off moved to the field's
+    # middle; extra_args: options beyond the defaults, the same at every size so that the sizes differ only in
+    # size: the surrogate, and a pack of twice the Phantom 2's 5.2 Ah (the 2000-plot field spans about 250 x 280 m:
+    # its corner plots, 185 m from the centre, are out of one 5.2 Ah pack's reach there and back at 2 m/s)
+    "scaling": {"full": {"plots": (50, 100, 200, 500, 1000, 2000), "seed": 0, "workers": 2, "neighbours": 6,
+                         "takeoff": "centre", "timeout_s": 3600, "gap_up_to": 2000,
+                         "extra_args": ("--leg-costs", "surrogate", "--capacity", "10.4")},
+                "quick": {"plots": (50,), "seed": 0, "workers": 2, "neighbours": 6, "takeoff": "centre",
+                          "timeout_s": 600, "gap_up_to": 50,
+                          "extra_args": ("--leg-costs", "surrogate", "--capacity", "10.4")}},
+    # paper-repro plan --sorties split vs vrp on each field (data/fields/NAME.geojson; trial_N not shipped: written by
+    # make_trial_field.py), legs shared through the default cache (or results/<cache>); args: beyond the defaults
+    "sorties": {"full": {"fields": ("rice_trial_60", "trial_200"), "methods": ("split", "vrp"), "args": (),
+                         "workers": POOL, "cache": None},
+                "quick": {"fields": ("trial_24",), "methods": ("split", "vrp"),
+                          "args": ("--capacity", "2.6", "--leg-costs", "surrogate"), "workers": POOL,
+                          "cache": None}},
 }
 
 MEASURES: dict[str, tuple[str, ...]] = {
+    "sorties_default_regret_max": ("sorties", "default_regret_max"),
     "matrix_solve_ratio": ("matrix", "solve_ratio"),
     "matrix_wall_ratio": ("matrix", "wall_ratio"),
     "heldkarp_vs_exhaustive_10": ("route", "heldkarp_vs_exhaustive_10"),      # at route's ratio_at_plots
@@ -52,9 +82,15 @@ MEASURES: dict[str, tuple[str, ...]] = {
     "reproduce_cold_s": ("reproduce", "cold", "wall_s"),
     "reproduce_warm_s": ("reproduce", "warm", "wall_s"),
     "dask_speedup_2w": ("dask", "dask_speedup_2w"),
+    "dask_throughput_2w": ("dask", "throughput_ratio_2w"),
+    "dask_per_worker_2w": ("dask", "per_worker_ratio_2w"),
     "surrogate_speedup": ("dask", "surrogate", "speedup_cold"),
     "surrogate_speedup_warm": ("dask", "surrogate", "speedup_warm"),
     "surrogate_max_err": ("dask", "surrogate", "max_held_out_error"),
+    "field200_wall_s": ("field200", "wall_s"),
+    "scaling_max_plots": ("scaling", "max_plots_done"),
+    "scaling_peak_rss_gib": ("scaling", "peak_rss_largest_gib"),
+    "field200_energy_gap": ("field200", "energy_gap_abs"),
 }
 
 # unit: "x" a ratio, "%" a fraction shown in per cent, "s" seconds; aside: (text, measure) shown after the value
@@ -71,11 +107,21 @@ THRESHOLDS: tuple[dict, ...] = (
     {"label": "(e) reproduce cold < {} s", "measure": "reproduce_cold_s", "op": "<", "bound": 90, "unit": "s"},
     {"label": "(e) reproduce warm < {} s", "measure": "reproduce_warm_s", "op": "<", "bound": 15, "unit": "s"},
     {"label": "(f) >= {}x from 1 to 2 Dask workers", "measure": "dask_speedup_2w", "op": ">=", "bound": 1.7,
-     "unit": "x"},
+     "unit": "x", "aside": ("in legs/s", "dask_throughput_2w")},
     {"label": "(f) surrogate >= {}x faster than exact (cold: fit included)", "measure": "surrogate_speedup",
      "op": ">=", "bound": 20, "unit": "x", "aside": ("model cached", "surrogate_speedup_warm")},
     {"label": "(f) surrogate worst held-out error < {} %", "measure": "surrogate_max_err", "op": "<",
      "bound": 0.005, "unit": "%"},
+    {"label": "(h) 200-plot plan from an empty cache, with export, < {} s", "measure": "field200_wall_s", "op": "<",
+     "bound": 60, "unit": "s"},
+    {"label": "(h) its energy within {} % of the plan with exact leg costs", "measure": "field200_energy_gap",
+     "op": "<=", "bound": 0.005, "unit": "%"},
+    {"label": "(i) plan on Dask (2 workers) up to >= {} plots", "measure": "scaling_max_plots", "op": ">=",
+     "bound": 2000, "unit": "plots"},
+    {"label": "(i) within {} GiB of memory (process tree, largest size done)", "measure": "scaling_peak_rss_gib",
+     "op": "<=", "bound": 4, "unit": "GiB"},
+    {"label": "(j) default sorties within {} % of the better method's energy on every field",
+     "measure": "sorties_default_regret_max", "op": "<=", "bound": 0.0, "unit": "%"},
 )
 
 

@@ -120,7 +120,8 @@ def _used(request, dest: str):
             "battery_soc": request.soc0, "reserve": spec.reserve, "neighbours": request.neighbours,
             "method": request.method, "sim_dt": spec.sim_dt, "dt": exports.dt_s, "hold": mission.hold_s,
             "accept_radius": mission.accept_radius_m, "end": mission.end, "firmware": mission.firmware,
-            "rtl_alt": mission.return_alt_m, "return_to_start": True}[dest]
+            "rtl_alt": mission.return_alt_m, "return_to_start": True, "sorties": request.sorties,
+            "leg_costs": request.leg_costs, "merge_legs": request.merge_m}[dest]
 
 
 def test_plan_help_defaults_are_what_it_flies(request_of):

@@ -9,14 +9,17 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pandas as pd
 import pytest
+from fastkml import kml as fastkml
 from pymap3d.vincenty import vdist
 
 from gekko_models.validation import InputError
-from paper_repro.config import FIELDS_DIR, PAPER_MAP, REPO_ROOT
-from paper_repro.field.export import (DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, MissionOptions, build_route,
-                                      export_mission)
+from paper_repro.config import FIELDS_DIR, PAPER_MAP, PARAMS_DIR, REPO_ROOT
+from paper_repro.field.export import (DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, MissionOptions, SortieNote,
+                                      build_route, export_mission)
 from paper_repro.field.geodesy import geodetic_points
+from paper_repro.field.sorties import Sortie
 from paper_repro.field.sources import read_field
+from paper_repro.pipeline.battery import load_battery
 from paper_repro.pipeline.map import load_map, map_from_dict
 
 RICE = FIELDS_DIR / "rice_trial_60.geojson"
@@ -143,7 +146,12 @@ def test_plan_and_waypoints_carry_the_same_yaw(tmp_path, field, order):
 
 
 def test_kml_route_and_plot_outlines(tmp_path, field, order):
-    out = export_mission(tmp_path / "rice.kml", field.mission, order, speed=V_K, outlines=field.outlines)
+    s_id = field.mission.start.id
+    sortie = Sortie(tuple(order[1:]), (*order, s_id), 150e3, 151_234.5, 333.3, 0.93, 0.2512, 14.8, True, "initial")
+    battery = load_battery(PARAMS_DIR / "phantom2_pack.yaml").with_capacity(4.5)
+    note = SortieNote.of(sortie, 2, 3, battery)
+    out = export_mission(tmp_path / "rice.kml", field.mission, order, speed=V_K, outlines=field.outlines,
+                         sortie=note)
     root = ET.parse(out).getroot()
     assert root.tag == f"{KML}kml"
     line = root.find(f".//{KML}LineString")
@@ -167,6 +175,22 @@ def test_kml_route_and_plot_outlines(tmp_path, field, order):
     assert len(corners) == len(src) + 1 and corners[0] == corners[-1]
     for (lon, lat), (slat, slon) in zip(corners, src):
         assert abs(lat - slat) < 1e-8 and abs(lon - slon) < 1e-8
+    # the sortie's pack, SoC, energy and time, read back by fastkml: the sortie's own numbers
+    doc = fastkml.KML.parse(out).features[0]
+    assert doc.description.endswith(". sortie 2 of 3 on the initial pack (phantom2-5200mAh-tremblay, 4.5 Ah): SoC "
+                                    "93.0 % at take-off, 25.1 % at landing; 151.2 kJ (42.0 Wh), flight time "
+                                    "5 min 33 s")
+    data = {d.name: d.value for d in doc.extended_data.elements}
+    assert data == {"sortie": "2", "sorties": "3", "pack": "initial", "battery": battery.name,
+                    "capacity_Ah": "4.5", "start_soc": "0.93", "end_soc": "0.2512", "energy_J": "151234.5",
+                    "duration_s": "333.3"}
+    assert [float(data[k]) for k in ("start_soc", "end_soc", "energy_J", "duration_s")] == \
+        [sortie.start_soc, sortie.end_soc, sortie.energy_J, sortie.duration_s]
+
+
+def test_kml_without_a_sortie_has_no_pack(tmp_path, field, order):
+    doc = fastkml.KML.parse(export_mission(tmp_path / "one.kml", field.mission, order, speed=V_K)).features[0]
+    assert doc.extended_data is None and "pack" not in doc.description
 
 
 def test_kml_points_and_escaped_ids_for_a_csv_field(tmp_path):

@@ -5,6 +5,8 @@ outline per plot and one route per sortie; the screenshot is saved as ``results/
 Chromium missing is a failure, not a skip: ``.ci/run`` installs Debian's package when it is missing."""
 from __future__ import annotations
 
+import json
+import math
 import re
 from pathlib import Path
 
@@ -12,12 +14,14 @@ import folium
 import numpy as np
 import pytest
 import yaml
+from fastkml import kml as fastkml
 from playwright.sync_api import sync_playwright
 
 from gekko_models import LegSettings, load_params
 from paper_repro import config
-from paper_repro.field.export.html_map import LEAFLET_VERSION, VENDOR, leaflet_assets, map_page, sortie_tracks
-from paper_repro.field.geodesy import geodetic_points
+from paper_repro.field.export.html_map import (EARTH_CIRCUMFERENCE_M, LEAFLET_VERSION, VENDOR, leaflet_assets,
+                                               map_page, sortie_tracks)
+from paper_repro.field.geodesy import geodetic_points, local_points
 from paper_repro.field.plan import Exports, PlanRequest, plan_mission
 from paper_repro.field.sorties import AutopilotProfile, FlightSpec
 from paper_repro.field.sources import Field
@@ -31,6 +35,7 @@ SCREENSHOT = config.RESULTS_DIR / "map_page.png"
 ORIGIN = {"lat": 4.395, "lon": -75.125, "alt": 900.0}    # as tests/cli/test_plan.py: the same leg cache keys
 POLYGON_PLOTS = ("P1", "P2", "P3", "P4", "P5")         # the others stay points, drawn as circles
 HALF_SIDE_M = 1.5
+ON_POINT_M = 0.5           # a route vertex drawn within this of the point it stands for
 
 
 def test_vendored_leaflet_is_the_version_folium_writes_for():
@@ -110,6 +115,65 @@ def test_soc_along_the_way_is_the_verified_flight(planned):
         assert np.all(np.diff(track.soc) <= 1e-12)
 
 
+def page_geometry(text: str) -> tuple[dict[int, list[tuple[float, float]]], tuple[float, float]]:
+    """What the page's script draws, read from the page itself: each sortie's route line (its vertices as
+    (lat, lon), by sortie number) and the position of the take-off "H" marker."""
+    routes = {}
+    for coords, options in re.findall(r"L\.polyline\(\s*(\[\[.*?\]\]),\s*(\{.*?\})\s*\)", text, re.S):
+        number = re.search(r'"className": "sortie-route sortie-(\d+)"', options)
+        if number:
+            routes[int(number.group(1))] = [tuple(c) for c in json.loads(coords)]
+    icon = re.search(r"var (div_icon_\w+) = L\.divIcon\(\{[^;]*?takeoff-marker", text, re.S).group(1)
+    marker = re.search(rf"(marker_\w+)\.setIcon\({icon}\)", text).group(1)
+    home = json.loads(re.search(rf"var {marker} = L\.marker\(\s*(\[[^\]]*\])", text).group(1))
+    return routes, tuple(home)
+
+
+def _metres_apart(mission, latlon, xy) -> float:
+    """Horizontal distance (m) between a drawn (lat, lon) and a point of the mission's local frame."""
+    x, y, _ = local_points(mission, (latlon[0], latlon[1], mission.origin.alt))
+    return math.hypot(x - xy[0], y - xy[1])
+
+
+@pytest.mark.slow
+def test_routes_start_and_end_at_the_takeoff_marker(planned):
+    """Each sortie's line as drawn: from the take-off point (where the H marker is), through its plots in flight
+    order, back to the take-off point; every vertex within ON_POINT_M of the point it stands for."""
+    result, out = planned
+    mission, sorties = result.field.mission, result.plan.plan.sorties
+    routes, home = page_geometry((out / "paper.html").read_text(encoding="utf-8"))
+    takeoff = mission.start.position[:2]
+    assert _metres_apart(mission, home, takeoff) < ON_POINT_M
+    assert sorted(routes) == list(range(1, len(sorties) + 1))
+    for k, s in enumerate(sorties, start=1):
+        line = routes[k]
+        assert len(line) == len(s.plots) + 2
+        assert _metres_apart(mission, line[0], takeoff) < ON_POINT_M
+        assert _metres_apart(mission, line[-1], takeoff) < ON_POINT_M
+        for vertex, pid in zip(line[1:-1], s.plots):
+            assert _metres_apart(mission, vertex, mission.point(pid).position[:2]) < ON_POINT_M, (k, pid)
+
+
+@pytest.mark.slow
+def test_each_sortie_kml_states_its_pack_and_soc(planned):
+    """plan_mission's KML of each sortie says the pack, SoC, energy and time of the plan's sortie, the values the
+    --json summary prints."""
+    result, out = planned
+    fp, sorties = result.plan, result.plan.plan.sorties
+    missions = result.summary(0.0)["missions"]
+    for k, s in enumerate(sorties, start=1):
+        doc = fastkml.KML.parse(out / f"paper-sortie{k}.kml").features[0]
+        data = {d.name: d.value for d in doc.extended_data.elements}
+        assert (int(data["sortie"]), int(data["sorties"])) == (k, len(sorties))
+        assert (data["pack"], data["battery"], float(data["capacity_Ah"])) == \
+            (s.pack, fp.spec.battery.name, fp.spec.battery.capacity_Ah)
+        assert [float(data[key]) for key in ("start_soc", "end_soc", "energy_J", "duration_s")] == \
+            [s.start_soc, s.end_soc, s.energy_J, s.duration_s]
+        assert (missions[k - 1]["pack"], missions[k - 1]["start_soc"], missions[k - 1]["end_soc"]) == \
+            (data["pack"], float(data["start_soc"]), float(data["end_soc"]))
+        assert f"on the {s.pack} pack" in doc.description and f"{100 * s.end_soc:.1f} % at landing" in doc.description
+
+
 @pytest.mark.slow
 def test_same_plan_same_page(planned):
     result, out = planned
@@ -161,6 +225,24 @@ def test_page_in_chromium(planned, browser):
     SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOT))
     assert SCREENSHOT.stat().st_size > 10_000
+    # on screen, every route line starts and ends on the H marker's centre (within ON_POINT_M at this zoom)
+    ends = page.evaluate("""() => {
+        const box = document.querySelector(".takeoff-marker").getBoundingClientRect();
+        const routes = [...document.querySelectorAll("path.sortie-route")].map(p => {
+            const m = p.getScreenCTM(), at = d => { const q = p.getPointAtLength(d).matrixTransform(m);
+                                                    return [q.x, q.y]; };
+            return [at(0), at(p.getTotalLength())];
+        });
+        return {home: [box.x + box.width / 2, box.y + box.height / 2], routes: routes};
+    }""")
+    map_name = re.search(r"var (map_\w+) = L\.map\(", (out / "paper.html").read_text(encoding="utf-8")).group(1)
+    zoom = page.evaluate(f"() => {map_name}.getZoom()")
+    lat0 = mission.origin.lat
+    px_per_m = 2 ** (zoom + 8) / (EARTH_CIRCUMFERENCE_M * math.cos(math.radians(lat0)))
+    assert len(ends["routes"]) == len(plan.sorties)
+    for first, last in ends["routes"]:
+        for end in (first, last):
+            assert math.dist(end, ends["home"]) < ON_POINT_M * px_per_m, (end, ends["home"], px_per_m)
     assert page.locator(".plot-label").first.is_visible()
     for _ in range(4):                                  # zoomed out, the ids would overlap: they are hidden
         page.click(".leaflet-control-zoom-out")

@@ -120,7 +120,7 @@ def spec(params):
 
 @pytest.fixture(scope="module")
 def paper_plan(paper_map, spec, paper_engine):
-    return plan_field(paper_map, spec, soc0=0.44, engine=paper_engine)
+    return plan_field(paper_map, spec, soc0=0.44, engine=paper_engine, sorties="split")   # the split, not the VRP
 
 
 @pytest.mark.slow

@@ -14,7 +14,7 @@ import pandas as pd
 
 from gekko_models.validation import InputError, positive
 
-from paper_repro.field.export.kml import KML_NS, kml_tree, write_kml
+from paper_repro.field.export.kml import KML_NS, SortieNote, kml_tree, write_kml
 from paper_repro.field.export.mission import (DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, END_ACTIONS, FIRMWARES,
                                               FlownLeg, MissionItem, MissionOptions, MissionRoute, build_route)
 from paper_repro.field.export.qgc_plan import plan_dict, write_plan
@@ -27,20 +27,21 @@ FORMATS = {".plan": "QGroundControl plan", ".waypoints": "QGC WPL 110", ".kml": 
 PLAN_FORMATS = (".html",)      # one file for the whole plan, not one per sortie
 
 __all__ = ["DEFAULT_ACCEPT_RADIUS_M", "DEFAULT_HOLD_S", "END_ACTIONS", "FIRMWARES", "FORMATS", "FlownLeg", "KML_NS",
-           "PLAN_FORMATS", "MissionItem", "MissionOptions", "MissionRoute", "build_route", "export_mission", "kml_tree",
-           "plan_dict", "trajectory_geodetic", "wpl_text", "write_kml", "write_plan", "write_trajectory_csv",
-           "write_waypoints"]
+           "PLAN_FORMATS", "MissionItem", "MissionOptions", "MissionRoute", "SortieNote", "build_route", "export_mission",
+           "kml_tree", "plan_dict", "trajectory_geodetic", "wpl_text", "write_kml", "write_plan",
+           "write_trajectory_csv", "write_waypoints"]
 
 
 def export_mission(path: str | Path, mission: MissionMap, order: Iterable[str] | None = None, *,
                    speed: float, options: MissionOptions = MissionOptions(), height: float | None = None,
                    hover_speed: float | None = None,
                    outlines: Mapping[str, Sequence[Sequence[tuple[float, float]]]] | None = None,
-                   trajectory: pd.DataFrame | None = None) -> Path:
+                   trajectory: pd.DataFrame | None = None, sortie: SortieNote | None = None) -> Path:
     """Write one mission file, the format chosen by the suffix: ``.plan`` (QGroundControl), ``.waypoints``
     (QGC WPL 110), ``.kml`` (Google Earth) or ``.csv`` (``trajectory`` with lat/lon/alt); the first three fly
-    ``order`` at ``speed`` as ``options`` say (``mission.build_route``). Everything is checked before anything
-    is written, so bad input leaves no file."""
+    ``order`` at ``speed`` as ``options`` say (``mission.build_route``); a ``.kml`` states ``sortie``'s pack,
+    SoC, energy and time when given. Everything is checked before anything is written, so bad input leaves no
+    file."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
@@ -58,4 +59,4 @@ def export_mission(path: str | Path, mission: MissionMap, order: Iterable[str] |
         return write_plan(path, route, hover_speed)
     if suffix == ".waypoints":
         return write_waypoints(path, route)
-    return write_kml(path, route, outlines)
+    return write_kml(path, route, outlines, sortie)

@@ -9,9 +9,10 @@ anywhere. Two online backgrounds (OpenStreetMap, Esri satellite imagery) are opt
 that without a network nothing is requested and nothing is missing.
 
 The SoC along the way is the full simulation that verified the sortie (``FlightSpec.fly``: the closed-loop
-flight and the battery, from the sortie's start SoC), flown again here since the plan keeps only its end values
-(about 1.5 s for the 60-plot rice trial's two sorties). Element ids are numbered in page order instead of
-branca's random ones, so the same plan always writes the same page.
+flight and the battery, from the sortie's start SoC), flown again here since the plan keeps only its end values.
+Every route line is drawn from the take-off point (the H marker), through the sortie's plots in flight order, back
+to it (``tests/field/test_map_page.py`` checks this in the page's script and on screen). Element ids are numbered
+in page order instead of branca's random ones, so the same plan always writes the same page.
 """
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ LEAFLET_VERSION = "1.9.4"      # the vendored files; the version folium's templa
 # matplotlib's tab10: ten colours told apart on a light ground and by most colour-blind readers
 PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
            "#17becf")
-PANEL_WIDTH_PX = 340
+PANEL_WIDTH_PX = 340           # its height leaves the bottom 30 px to Leaflet's attribution (bottom right)
 CHART_SAMPLES = 160            # points of each SoC curve (the simulation has one every sim_dt)
 LABEL_FONT_PX = 10
 LABEL_PAIR_BLOCK = 512         # rows of plot pairs compared at once by label_min_zoom
@@ -247,7 +248,7 @@ def _panel(name: str, fp: FieldPlan, tracks: Sequence[SortieTrack]) -> str:
 STYLE = f"""
 .leaflet-container {{ background: #eef0ea; font: 12px/1.35 system-ui, sans-serif; }}
 #plan-panel {{ position: absolute; top: 10px; right: 10px; width: {PANEL_WIDTH_PX}px;
-  max-width: 45vw; max-height: calc(100% - 20px); box-sizing: border-box; overflow-y: auto; z-index: 1000;
+  max-width: 45vw; max-height: calc(100% - 40px); box-sizing: border-box; overflow-y: auto; z-index: 1000;
   background: rgba(255,255,255,0.95); border-radius: 6px; box-shadow: 0 1px 5px rgba(0,0,0,0.4);
   padding: 10px 12px; font: 12px/1.35 system-ui, sans-serif; }}
 #plan-panel h1 {{ font-size: 15px; margin: 0 0 2px; }}

@@ -4,12 +4,18 @@ Heights are written as the vehicle flies them, relative to the take-off point, i
 that: ``absolute`` (metres above sea level: the take-off altitude plus the height above take-off) when the
 field gives the take-off altitude, so that a sloped field is drawn right; ``relativeToGround`` otherwise, where
 the field is flat at the take-off's ground (``sources.py`` rejects plot altitudes without a take-off altitude
-and stores the missing one as 0), so that the height above take-off is the height above the local ground."""
+and stores the missing one as 0), so that the height above take-off is the height above the local ground.
+
+A sortie of a plan (:class:`SortieNote`) says in the document's description which pack it is flown on, its SoC
+at take-off and landing, its energy and its flight time, and again as ``ExtendedData`` values for programs: the
+plan's own numbers (``sorties.Sortie``, the same object the ``--json`` summary prints), not recomputed here."""
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -17,8 +23,49 @@ from paper_repro.field.export.mission import MissionRoute
 from paper_repro.field.geodesy import geodetic_from_local
 from paper_repro.fileio import atomic_write
 
+if TYPE_CHECKING:       # field.sorties imports field.export: only for the annotations
+    from paper_repro.field.sorties import Sortie
+    from paper_repro.pipeline.battery import BatteryParams
+
 KML_NS = "http://www.opengis.net/kml/2.2"
 Outlines = Mapping[str, Sequence[Sequence[tuple[float, float]]]]
+
+
+@dataclass(frozen=True)
+class SortieNote:
+    """What a sortie's file says of its flight: its place in the plan, the pack (``initial``: the pack on the
+    vehicle at the plan's start SoC, or ``fresh``; the battery's name and capacity) and the plan's verified
+    values of the sortie (:meth:`of` copies them from ``sorties.Sortie``)."""
+    number: int                  # 1-based flight order
+    sorties: int                 # sorties in the plan
+    pack: str
+    battery: str
+    capacity_Ah: float
+    start_soc: float             # fraction, at take-off
+    end_soc: float               # fraction, at landing
+    energy_J: float              # electric energy of the whole flight (take-off to landing)
+    duration_s: float            # flight time, take-off to landing
+
+    @classmethod
+    def of(cls, sortie: "Sortie", number: int, sorties: int, battery: "BatteryParams") -> "SortieNote":
+        return cls(number, sorties, sortie.pack, battery.name, battery.capacity_Ah, sortie.start_soc,
+                   sortie.end_soc, sortie.energy_J, sortie.duration_s)
+
+    def data(self) -> dict[str, str]:
+        """The ``ExtendedData`` values (floats as ``repr``: they read back to the plan's numbers exactly)."""
+        return {"sortie": str(self.number), "sorties": str(self.sorties), "pack": self.pack,
+                "battery": self.battery, "capacity_Ah": repr(float(self.capacity_Ah)),
+                "start_soc": repr(float(self.start_soc)), "end_soc": repr(float(self.end_soc)),
+                "energy_J": repr(float(self.energy_J)), "duration_s": repr(float(self.duration_s))}
+
+    def describe(self) -> str:
+        """One sentence for the description (a sortie not simulated has no energy: NaN, said so)."""
+        m, s = divmod(int(round(self.duration_s)), 60)
+        energy = ("energy not simulated" if math.isnan(self.energy_J) else
+                  f"{self.energy_J / 1e3:.1f} kJ ({self.energy_J / 3600:.1f} Wh)")
+        return (f"sortie {self.number} of {self.sorties} on the {self.pack} pack ({self.battery}, "
+                f"{self.capacity_Ah:g} Ah): SoC {100 * self.start_soc:.1f} % at take-off, "
+                f"{100 * self.end_soc:.1f} % at landing; {energy}, flight time {m} min {s:02d} s")
 
 
 def altitude_reference(route: MissionRoute) -> tuple[str, float]:
@@ -27,11 +74,13 @@ def altitude_reference(route: MissionRoute) -> tuple[str, float]:
     return ("absolute", alt0) if alt0 != 0.0 else ("relativeToGround", 0.0)
 
 
-def kml_tree(route: MissionRoute, outlines: Outlines | None = None) -> ET.ElementTree:
+def kml_tree(route: MissionRoute, outlines: Outlines | None = None,
+             sortie: SortieNote | None = None) -> ET.ElementTree:
     """Google Earth document: the take-off point, the flown path as a LineString (take-off climb, the plots, the
     return-to-launch climb, the flight back and the descent: ``route.legs``) and one Placemark per visited plot,
     named by its id: the plot's polygon on the ground (``outlines`` from ``field.read_field``: rings of
-    (lat, lon)) when known, else its waypoint."""
+    (lat, lon)) when known, else its waypoint. ``sortie``: the plan's facts of this sortie, in the document's
+    description and ``ExtendedData`` (module docstring)."""
     outlines = outlines or {}
     mode, offset = altitude_reference(route)
     ET.register_namespace("", KML_NS)
@@ -54,7 +103,8 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None) -> ET.Elemen
     root = ET.Element(f"{{{KML_NS}}}kml")
     doc = sub(root, "Document")
     sub(doc, "name", route.name)
-    sub(doc, "description", f"{len(route.plots)} plots at {route.describe()}")
+    about = f"{len(route.plots)} plots at {route.describe()}"
+    sub(doc, "description", about if sortie is None else f"{about}. {sortie.describe()}")
     for sid, color in (("route", "ff00ffff"), ("plot", "ff00c000")):     # KML colours are aabbggrr
         style = sub(doc, "Style")
         style.set("id", sid)
@@ -62,6 +112,12 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None) -> ET.Elemen
         sub(line_style, "color", color)
         sub(line_style, "width", "2")
         sub(sub(style, "PolyStyle"), "fill", "0")
+    if sortie is not None:          # KML 2.2 schema order: after the styles, before the features
+        extended = sub(doc, "ExtendedData")
+        for key, value in sortie.data().items():
+            data = sub(extended, "Data")
+            data.set("name", key)
+            sub(data, "value", value)
     home = sub(doc, "Placemark")
     sub(home, "name", "take-off")
     home_pt = sub(home, "Point")
@@ -100,7 +156,8 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None) -> ET.Elemen
     return ET.ElementTree(root)
 
 
-def write_kml(path: str | Path, route: MissionRoute, outlines: Outlines | None = None) -> Path:
+def write_kml(path: str | Path, route: MissionRoute, outlines: Outlines | None = None,
+              sortie: SortieNote | None = None) -> Path:
     """Write :func:`kml_tree` to ``path`` with an XML declaration (atomically)."""
-    tree = kml_tree(route, outlines)
+    tree = kml_tree(route, outlines, sortie)
     return atomic_write(path, lambda tmp: tree.write(tmp, encoding="utf-8", xml_declaration=True))

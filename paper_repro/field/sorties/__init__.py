@@ -30,11 +30,18 @@ mission files make the autopilot fly it (``types.AutopilotProfile``):
 Battery swaps = sorties - 1, plus one when the initial pack is replaced before the first sortie. Times are
 flight times (take-off to landing, holds included): swaps are not counted.
 
+Sorties as a vehicle-routing problem (``vrp.py``, ``plan_field(sorties="vrp")``, the default): instead of
+splitting giant tours, PyVRP routes the plots into sorties from S, each within its pack's energy budget (learned
+from the estimate and the verification as above), every sortie then verified by the full simulation. Splitting one
+sequence into consecutive segments (steps 1-5, ``sorties="split"``) cannot group plots the sequence visits far
+apart; on the 60-plot rice trial the VRP flies 3 sorties in 415 kJ where the best split needs 4 in 505 kJ, and on
+the 200-plot trial 6 in 802 kJ against 7 in 871 kJ (``make bench``, step sorties).
+
 Large fields: :func:`plan_field` solves only the legs of ``field.candidate_legs`` (the sparse neighbour graph
 above ``route.AUTO_EXACT_MAX`` plots).
 
-Modules: ``types`` (the value objects), ``estimate``, ``verify`` and ``split`` (the programme, ``plan_sorties``
-and ``plan_field``); this package re-exports their public names.
+Modules: ``types`` (the value objects), ``estimate``, ``verify``, ``split`` (the programme, ``plan_sorties``
+and ``plan_field``) and ``vrp`` (``plan_sorties_vrp``); this package re-exports their public names.
 """
 from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS, candidate_legs
 from paper_repro.field.sorties.estimate import ESTIMATE_DT, TourLegs, estimate_end_soc, tour_legs
@@ -42,8 +49,10 @@ from paper_repro.field.sorties.split import MAX_REPLANS, Split, best_split, plan
 from paper_repro.field.sorties.types import (DEFAULT_RESERVE, PLAN_SIM_DT, VERTICAL_SPEEDS_MPS, AutopilotProfile,
                                              FieldPlan, FlightSpec, Sortie, SortiePlan, check_soc)
 from paper_repro.field.sorties.verify import SortieFlights, check_reachable, unreachable
+from paper_repro.field.sorties.vrp import DEFAULT_SORTIES, SORTIE_METHODS, check_sorties, plan_sorties_vrp, vrp_sorties
 
-__all__ = ["DEFAULT_NEIGHBOURS", "DEFAULT_RESERVE", "ESTIMATE_DT", "MAX_REPLANS", "PLAN_SIM_DT", "VERTICAL_SPEEDS_MPS",
+__all__ = ["DEFAULT_NEIGHBOURS", "DEFAULT_RESERVE", "DEFAULT_SORTIES", "SORTIE_METHODS", "check_sorties",
+           "plan_sorties_vrp", "vrp_sorties", "ESTIMATE_DT", "MAX_REPLANS", "PLAN_SIM_DT", "VERTICAL_SPEEDS_MPS",
            "AutopilotProfile", "FieldPlan",
            "FlightSpec", "Sortie", "SortieFlights", "SortiePlan", "Split", "TourLegs", "best_split", "candidate_legs",
            "check_reachable", "check_soc", "estimate_end_soc", "plan_field", "plan_sorties", "tour_legs",

@@ -17,11 +17,43 @@ from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS, candidate_legs
 from paper_repro.field.sorties.estimate import estimate_end_soc, tour_legs
 from paper_repro.field.sorties.types import FieldPlan, FlightSpec, Sortie, SortiePlan, check_soc
 from paper_repro.field.sorties.verify import SortieFlights, check_reachable, unreachable
+from paper_repro.field.sorties.vrp import DEFAULT_SORTIES, VrpNoRoutes, check_sorties, plan_sorties_vrp
 from paper_repro.pipeline.costs import LegCostEngine
 from paper_repro.pipeline.map import MissionMap
 from paper_repro.pipeline.route import Route, build_graph, listed_route, solve_graph
+from paper_repro.timing import stage
 
 MAX_REPLANS = 50             # verification rounds; each bans at least one segment, so this is only a safeguard
+# A closed tour "cannot be flown on one pack" when a lower bound on its eq. 14 energy is this many times what the
+# pack can deliver at most (the simulated energy of a flight was within 0.3 % of its eq. 14 energy on the fields
+# planned so far; the factor leaves room for any model difference).
+SURE_INFEASIBLE_FACTOR = 2.0
+
+
+def check_tour_time_limit(n: int) -> float:
+    """Time limit (s) of the closed tour's search when the tour only checks the single flight (``plan_field``):
+    1 s plus 1 s for every 200 plots (the route's default is 2 s plus 1 s for every 20)."""
+    return 1.0 + n / 200.0
+
+
+def surely_several_sorties(graph: nx.DiGraph, mission: MissionMap, spec: FlightSpec, soc0: float) -> bool:
+    """True when no closed tour of the plots can be flown on the first pack, by a bound with room to spare: every
+    node is entered once, by a leg no cheaper than its cheapest candidate in-leg, and every plot is held over, so
+    a tour costs at least the sum of those (eq. 14 and hover power; the autopilot's climbs left out); a pack can
+    deliver at most its charge above the reserve at the highest voltage the model reaches, E0 + A (the
+    polarisation, the exponential zone's decay and the ohmic drop only lower it during a discharge). True when
+    the first exceeds :data:`SURE_INFEASIBLE_FACTOR` times the second."""
+    nodes = [mission.start.id, *mission.plot_ids]
+    entering = 0.0
+    for v in nodes:
+        costs = [d["cost_J"] for _, _, d in graph.in_edges(v, data=True)]
+        if not costs:
+            return False
+        entering += min(costs)
+    bound = entering + len(mission.plot_ids) * spec.hold_leg()[0]
+    b = spec.battery
+    deliverable = max(0.0, soc0 - spec.reserve) * b.capacity_Ah * 3600.0 * (b.E0 + b.A)
+    return bound > SURE_INFEASIBLE_FACTOR * deliverable
 
 
 @dataclass(frozen=True)
@@ -206,28 +238,44 @@ def plan_sorties(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: Flig
 
 def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,
                neighbours: int | None = DEFAULT_NEIGHBOURS, method: str = "auto", time_limit_s: float | None = None,
-               engine: LegCostEngine = LegCostEngine()) -> FieldPlan:
+               engine: LegCostEngine = LegCostEngine(), sorties: str = DEFAULT_SORTIES) -> FieldPlan:
     """Costs (eq. 14, on :func:`candidate_legs`, solved by ``engine``), the optimal closed tour and its verified
-    sorties.
+    sorties: ``sorties`` 'split' splits giant tours (this module), 'vrp' solves the vehicle-routing problem
+    (``vrp.py``; ``time_limit_s`` is then also each VRP search's, in wall seconds; if the search finds no routes
+    within the budgets, the split is made instead and ``split_of`` says so).
 
     The legs to and from the start are solved first so that an unreachable plot is reported before the rest of
     the matrix is computed."""
     settings = spec.settings
     soc0 = check_soc(soc0)
+    check_sorties(sorties)
     legs = candidate_legs(mission, neighbours)
     s = mission.start.id
     home = engine.costs(mission, spec.params, settings, legs=[leg for leg in legs if s in leg])
     check_reachable(mission, build_graph(mission, home.table, where="computed costs"), spec)
     costs = engine.costs(mission, spec.params, settings, legs=legs)
     graph = build_graph(mission, costs.table, where="computed costs")
-    tour = solve_graph(graph, method, return_to_start=True, time_limit_s=time_limit_s)
+    tour_limit = time_limit_s
+    if sorties == "vrp" and time_limit_s is None and surely_several_sorties(graph, mission, spec, soc0):
+        # the VRP makes the sorties from the graph; the tour only shows that one pack cannot fly it: a short search
+        tour_limit = check_tour_time_limit(len(mission.plot_ids))
+    with stage("route"):
+        tour = solve_graph(graph, method, return_to_start=True, time_limit_s=tour_limit)
     listed_tour = listed_route(graph, return_to_start=True)
 
     def giant_tours() -> dict[str, tuple[str, ...]]:
-        path = solve_graph(graph, method, return_to_start=False, time_limit_s=time_limit_s)
+        with stage("route"):
+            path = solve_graph(graph, method, return_to_start=False, time_limit_s=time_limit_s)
         return {"open path": path.order[1:], "listed order": listed_tour.order[1:-1]}
 
-    plan = plan_sorties(mission, graph, tour, spec, soc0, giant_tours=giant_tours)
+    plan = None
+    if sorties == "vrp":
+        try:
+            plan = plan_sorties_vrp(mission, graph, tour, spec, soc0, time_limit_s=time_limit_s)
+        except VrpNoRoutes:  # the search found no routes within the budgets (none seen so far): split instead
+            plan = None
+    if plan is None:
+        plan = plan_sorties(mission, graph, tour, spec, soc0, giant_tours=giant_tours)
     try:
         listed = plan_sorties(mission, graph, listed_tour, spec, soc0, simulate=False)
     except InputError:       # the estimate rejects a plot the simulation accepted: no baseline to compare with

@@ -12,6 +12,7 @@ hover power of the energy model. ``FlightSpec(autopilot=None)`` flies S -> plots
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
@@ -74,7 +75,7 @@ class SortiePlan:
     single_flight_energy_J: float       # simulated (NaN when not simulated)
     initial_battery_used: bool          # False: the initial pack is replaced before the first sortie
     replans: int                        # verification rounds that found a failing sortie
-    split_of: str = "tour"              # the sequence the sorties split: 'tour' or a giant_tours name
+    split_of: str = "tour"              # the sequence the sorties split: 'tour' or a giant_tours name; 'vrp': routed
 
     @property
     def order(self) -> tuple[str, ...]:
@@ -189,12 +190,11 @@ class FlightSpec:
 
     def vertical_leg(self, dz_m: float) -> tuple[float, float]:
         """(electric energy J, duration s) of a vertical leg of ``dz_m`` (> 0 up at the climb speed, < 0 down at
-        the descent speed), flown by the simulation; (0, 0) for no leg or without an autopilot profile."""
+        the descent speed), flown by the simulation; (0, 0) for no leg or without an autopilot profile. Flown once
+        per (spec, dz) in a process (:func:`_vertical_leg`): every plot's estimate asks for the same climbs."""
         if self.autopilot is None or abs(dz_m) < MIN_LEG_M:
             return 0.0, 0.0
-        speed = self.autopilot.climb_speed_mps if dz_m > 0 else self.autopilot.descent_speed_mps
-        f = _leg_flight(self, np.zeros(3), np.array([0.0, 0.0, dz_m]), speed)
-        return f.electric_energy_J, f.mission_time_s
+        return _vertical_leg(self, float(dz_m))
 
     def hold_leg(self) -> tuple[float, float]:
         """(energy J, duration s) of the hover at one plot: the energy model's hover power over ``hold_s``."""
@@ -240,6 +240,14 @@ class FlightSpec:
             return (f"the voltage reaches the {self.battery.cutoff_V:g} V cut-off after {res.cutoff_time_s:.1f} s "
                     f"of {res.flight.mission_time_s:.1f} s")
         return f"the SoC would end at {100 * res.final_soc:.1f} % < reserve {100 * self.reserve:g} %"
+
+
+@functools.lru_cache(maxsize=256)
+def _vertical_leg(spec: FlightSpec, dz_m: float) -> tuple[float, float]:
+    """:meth:`FlightSpec.vertical_leg`'s flight, remembered (the same simulation gives the same numbers)."""
+    speed = spec.autopilot.climb_speed_mps if dz_m > 0 else spec.autopilot.descent_speed_mps
+    f = _leg_flight(spec, np.zeros(3), np.array([0.0, 0.0, dz_m]), speed)
+    return f.electric_energy_J, f.mission_time_s
 
 
 def _leg_flight(spec: FlightSpec, a: np.ndarray, b: np.ndarray, speed: float) -> FlightResult:

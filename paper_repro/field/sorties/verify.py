@@ -13,6 +13,7 @@ from paper_repro.field.sorties.estimate import estimate_end_soc, tour_legs
 from paper_repro.field.sorties.types import FlightSpec
 from paper_repro.pipeline.map import MissionMap
 from paper_repro.pipeline.simulation import MissionResult
+from paper_repro.timing import stage
 
 
 class SortieFlights:
@@ -28,11 +29,12 @@ class SortieFlights:
     def fly(self, i: int, j: int, s0: float) -> MissionResult:
         key = (i, j, s0)
         if key not in self.flown:
-            other = next((r for (a, b, _), r in self.flown.items() if (a, b) == (i, j)), None)
-            if other is None:
-                self.flown[key] = self.spec.fly(self.mission, self.plots[i:j], s0)
-            else:   # the same flight on another pack: only the battery is re-run
-                self.flown[key] = self.spec.on_pack(other.flight, j - i, s0)
+            with stage("verification flights"):
+                other = next((r for (a, b, _), r in self.flown.items() if (a, b) == (i, j)), None)
+                if other is None:
+                    self.flown[key] = self.spec.fly(self.mission, self.plots[i:j], s0)
+                else:   # the same flight on another pack: only the battery is re-run
+                    self.flown[key] = self.spec.on_pack(other.flight, j - i, s0)
         return self.flown[key]
 
 
@@ -51,6 +53,7 @@ def check_reachable(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec) ->
         if estimate_end_soc(spec.battery, tour_legs(graph, s, (p,), mission, spec), 1.0,
                             spec.reserve)[0, 1] >= spec.reserve:
             continue
-        res = spec.fly(mission, (p,), 1.0)
+        with stage("verification flights"):
+            res = spec.fly(mission, (p,), 1.0)
         if not spec.within_limits(res):
             raise unreachable(mission, p, spec, res)

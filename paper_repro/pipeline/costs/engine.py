@@ -26,6 +26,7 @@ from paper_repro.pipeline.costs.legs import LegProblem, canonical_leg
 from paper_repro.pipeline.costs.matrix import COLUMNS, CostMatrix
 from paper_repro.pipeline.costs.processes import solver_scratch
 from paper_repro.pipeline.map import MissionMap
+from paper_repro.timing import stage
 
 
 @dataclass(frozen=True)
@@ -35,11 +36,17 @@ class LegCostEngine:
     ``cache_dir`` None: no cache. ``workers`` None: one process per core (:func:`.executors.default_workers`);
     1: in this process. ``executor``: any ``concurrent.futures.Executor``, e.g. a Dask cluster's
     (:func:`.distributed.dask_executor`); None: the local pool, started per call. ``progress`` None: a bar on
-    stderr when it is a terminal."""
+    stderr when it is a terminal.
+
+    ``merge_m`` > 0 (default 0: off) trades exactness for solves on fields laid out on a grid: legs whose
+    canonical offsets and heights round to the same multiple of ``merge_m`` metres share the solve of the first of
+    them (``source`` 'merged'), which differs from their own solves by about ``merge_m / length`` relative
+    (1.3e-4 for 0.5 mm of rounding on a 4 m leg). Only :meth:`costs` merges; the default changes nothing."""
     cache_dir: Path | None = None
     workers: int | None = None
     executor: cf.Executor | None = None
     progress: bool | None = None
+    merge_m: float = 0.0
 
     @property
     def cache(self) -> LegCache:
@@ -84,23 +91,42 @@ class LegCostEngine:
     def costs(self, mission: MissionMap, p: QuadrotorParams, settings: LegSettings, *,
               return_to_start: bool = False, legs: Iterable[tuple[str, str]] | None = None) -> CostMatrix:
         """Fill the eq. 14 matrix for every candidate leg of ``mission`` (or the given ``legs``), solving each
-        distinct leg problem (:func:`.legs.canonical_leg`) once."""
+        distinct leg problem (:func:`.legs.canonical_leg`) once (legs within ``merge_m``: one solve)."""
+        with stage("leg costs"):
+            return self._costs(mission, p, settings, return_to_start=return_to_start, legs=legs)
+
+    def _merge_group(self, prob: LegProblem) -> tuple[int, ...] | None:
+        if not self.merge_m > 0:
+            return None
+        return tuple(round(v / self.merge_m) for v in (prob.a, prob.b, prob.z0, prob.z1))
+
+    def _costs(self, mission: MissionMap, p: QuadrotorParams, settings: LegSettings, *,
+               return_to_start: bool = False, legs: Iterable[tuple[str, str]] | None = None) -> CostMatrix:
         tic = time.perf_counter()
         legs = list(legs) if legs is not None else mission.candidate_legs(return_to_start)
         if not legs:
             raise InputError(f"{mission.source or mission.name}: the map allows no leg")
         problems: dict[str, tuple[LegProblem, str]] = {}
-        leg_keys = []
+        leg_keys, merged_into, merged = [], {}, set()
         for a, b in legs:
             prob = canonical_leg(p, mission.point(a).position, mission.point(b).position, settings.wind)
-            key = cache_key(p, prob, settings)
+            group = self._merge_group(prob)
+            if group is not None and group in merged_into:
+                key = merged_into[group]
+                if cache_key(p, prob, settings) != key:
+                    merged.add(len(leg_keys))
+            else:
+                key = cache_key(p, prob, settings)
+                if group is not None:
+                    merged_into[group] = key
             problems.setdefault(key, (prob, f"{a}->{b}"))
             leg_keys.append(key)
         results, hits = self.solve(p, settings, problems)
         rows, seen = [], set()
-        for (a, b), key in zip(legs, leg_keys):
+        for k, ((a, b), key) in enumerate(zip(legs, leg_keys)):
             r = results[key]
             source = r["source"] if key not in seen else ("symmetry" if r["source"] == "solved" else r["source"])
+            source = "merged" if k in merged else source
             seen.add(key)
             rows.append({"waypoint_i": a, "cost_J": r["energy_J"], "waypoint_f": b,
                          "length_m": mission.leg_length(a, b), "duration_s": r["duration_s"], "status": r["status"],

@@ -20,7 +20,9 @@ its leg cache like any exact solve; the fitted model is one JSON file in the sam
 version) plus the height, length range and design. The model assumes the leg problem does not depend on the
 absolute height (eq. 1-4 have no altitude term; the altitude band of ``gekko_models.leg`` is relative): it is
 fitted at the lowest level-leg height. Non-level legs, and free-time legs, are solved exactly.
-Exact solves remain the default; this module is used only when asked (``--surrogate``, ``--costs surrogate``).
+Exact solves remain the default, except ``paper-repro plan`` on fields above ``field.plan.AUTO_SURROGATE_MIN_PLOTS``
+plots (``--leg-costs auto``); elsewhere this module is used only when asked (``--surrogate``, ``--costs
+surrogate``, ``plan --leg-costs surrogate``).
 
 Only for the energy models whose power depends on the rotor speeds alone (the paper's and [8]'s), in still air:
 the fit's form, hover power times the duration plus a small manoeuvre part, and its heading sector are theirs.
@@ -35,8 +37,9 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
 import pandas as pd
@@ -53,6 +56,7 @@ from paper_repro.pipeline.costs.engine import LegCostEngine
 from paper_repro.pipeline.costs.legs import LegProblem, canonical_leg
 from paper_repro.pipeline.costs.matrix import COLUMNS, CostMatrix
 from paper_repro.pipeline.map import MissionMap
+from paper_repro.timing import stage
 
 TARGET_ERROR = 0.005   # worst held-out relative error in E the surrogate is meant to stay under (0.5 %)
 
@@ -198,14 +202,20 @@ def check_settings(settings: LegSettings) -> None:
 
 
 def _fit(p: QuadrotorParams, settings: LegSettings, bracket: tuple[float, float], height: float,
-         design: SurrogateDesign, engine: LegCostEngine) -> tuple[LegSurrogate, int, int]:
-    """The model, the exact solves run and the cache hits (both 0 when the model itself was cached)."""
+         design: SurrogateDesign, engine: LegCostEngine,
+         memo: dict[str, LegSurrogate] | None = None) -> tuple[LegSurrogate, int, int]:
+    """The model, the exact solves run and the cache hits (both 0 when the model itself was cached, or fitted
+    before in this run: ``memo``, model key -> model)."""
     check_settings(settings)
     key = _model_key(p, settings, height, bracket, design)
+    if memo is not None and key in memo:
+        return memo[key], 0, 0
     path = engine.cache.fit_path("surrogate", key)
     if path is not None:
         cached = _load(path, key)
         if cached is not None:
+            if memo is not None:
+                memo[key] = cached
             return cached, 0, 0
     symmetric_xy = p.Ix == p.Iy
     fit_pts, held_pts = _design(*bracket, symmetric_xy, design)
@@ -235,6 +245,8 @@ def _fit(p: QuadrotorParams, settings: LegSettings, bracket: tuple[float, float]
                        for a, b, e, q in zip(d[n:], th[n:], energy[n:], predicted)))
     if path is not None:
         _save(path, model)
+    if memo is not None:
+        memo[key] = model
     return model, len(problems) - hits, hits
 
 
@@ -248,24 +260,27 @@ def fit_surrogate(p: QuadrotorParams, settings: LegSettings, length_range: tuple
 
 def surrogate_costs(mission: MissionMap, p: QuadrotorParams, settings: LegSettings, *,
                     return_to_start: bool = False, legs=None, design: SurrogateDesign = SurrogateDesign(),
-                    engine: LegCostEngine = LegCostEngine()) -> tuple[CostMatrix, LegSurrogate | None]:
-    """The eq. 14 matrix of ``mission`` with level legs from the surrogate (fitted to the map's length range, or
-    loaded) and any other leg solved exactly, both by ``engine``; also the model (None: the map has no level
-    leg)."""
+                    engine: LegCostEngine = LegCostEngine(), length_range: tuple[float, float] | None = None,
+                    exact_below_m: float = 0.0,
+                    memo: dict[str, LegSurrogate] | None = None) -> tuple[CostMatrix, LegSurrogate | None]:
+    """The eq. 14 matrix of ``mission`` with level legs from the surrogate (fitted to ``length_range``, default
+    the bracket of the legs' lengths, or loaded) and any other leg solved exactly, both by ``engine``; also the
+    model (None: no leg came from it). Level legs shorter than ``exact_below_m`` are solved exactly too."""
     tic = time.perf_counter()
     check_settings(settings)
     legs = list(legs) if legs is not None else mission.candidate_legs(return_to_start)
     if not legs:
         raise InputError(f"{mission.source or mission.name}: the map allows no leg")
     probs = [canonical_leg(p, mission.point(a).position, mission.point(b).position) for a, b in legs]
-    level = [i for i, q in enumerate(probs) if q.z0 == q.z1]
-    other = [i for i in range(len(legs)) if probs[i].z0 != probs[i].z1]
+    level = [i for i, q in enumerate(probs) if q.z0 == q.z1 and math.hypot(q.a, q.b) >= exact_below_m]
+    fitted = set(level)
+    other = [i for i in range(len(legs)) if i not in fitted]
     rows: list[dict | None] = [None] * len(legs)
     model, solved, hits = None, 0, 0
     if level:
         lengths = np.array([math.hypot(probs[i].a, probs[i].b) for i in level])
-        model, solved, hits = _fit(p, settings, length_bracket(lengths), min(probs[i].z0 for i in level), design,
-                                   engine)
+        bracket = length_bracket(lengths) if length_range is None else tuple(map(float, length_range))
+        model, solved, hits = _fit(p, settings, bracket, min(probs[i].z0 for i in level), design, engine, memo)
         energy = model.energy(lengths, [heading(p, probs[i]) for i in level])
         for i, e, d in zip(level, energy, lengths):
             a, b = legs[i]
@@ -282,3 +297,53 @@ def surrogate_costs(mission: MissionMap, p: QuadrotorParams, settings: LegSettin
     distinct = len({cache_key(p, q, settings) for q in probs})
     return CostMatrix(table=pd.DataFrame(rows, columns=COLUMNS), distinct_legs=distinct, unique_solves=solved,
                       cache_hits=hits, wall_s=time.perf_counter() - tic, solver=solver, settings=settings), model
+
+
+def level_length_range(mission: MissionMap) -> tuple[float, float]:
+    """The bracket (:func:`length_bracket`) of every level leg between two of the map's points (start included),
+    whichever of them are candidates: one surrogate then serves every subset of the map's legs."""
+    pts = np.array([mission.start.position] + [mission.point(i).position for i in mission.plot_ids], float)
+    lo, hi = math.inf, 0.0
+    for z in np.unique(pts[:, 2]):
+        xy = pts[pts[:, 2] == z, :2]
+        if len(xy) < 2:
+            continue
+        for k in range(0, len(xy), 512):            # blocks of rows: memory linear in the number of points
+            d = np.hypot(*(xy[k:k + 512, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+            d = d[d > 0]
+            if d.size:
+                lo, hi = min(lo, float(d.min())), max(hi, float(d.max()))
+    if hi == 0.0:
+        raise InputError(f"{mission.source or mission.name}: no level leg to fit a surrogate to")
+    return length_bracket([lo, hi])
+
+
+@dataclass(frozen=True)
+class SurrogateEngine(LegCostEngine):
+    """A :class:`LegCostEngine` whose :meth:`costs` takes level legs at least ``exact_below_m`` long from the
+    surrogate, fitted once per (parameters, settings, height) over the whole map's level-leg bracket
+    (:func:`level_length_range`, so that every call on one map shares one fit), and solves every other leg exactly
+    on the same cache, pool and ``merge_m``. ``models``: the fits used, for :meth:`LegSurrogate.describe`.
+
+    It changes answers (by the fit's held-out error, which every use must show): it is chosen, never a default
+    of an engine."""
+    design: SurrogateDesign = SurrogateDesign()
+    exact_below_m: float = 0.0
+    models: dict = field(default_factory=dict, compare=False, hash=False)
+
+    def exact(self) -> LegCostEngine:
+        """The plain engine of the same cache, pool and merging."""
+        return LegCostEngine(cache_dir=self.cache_dir, workers=self.workers, executor=self.executor,
+                             progress=self.progress, merge_m=self.merge_m)
+
+    def costs(self, mission: MissionMap, p: QuadrotorParams, settings: LegSettings, *,
+              return_to_start: bool = False, legs: Iterable[tuple[str, str]] | None = None) -> CostMatrix:
+        with stage("leg costs"):
+            matrix, _ = surrogate_costs(mission, p, settings, return_to_start=return_to_start, legs=legs,
+                                        design=self.design, engine=self.exact(),
+                                        length_range=level_length_range(mission), exact_below_m=self.exact_below_m,
+                                        memo=self.models)
+        return matrix
+
+    def used_models(self) -> list[LegSurrogate]:
+        return list(self.models.values())
