@@ -37,6 +37,15 @@ _MANIFEST = ".swap-manifest.json"
 
 # --- checks, before any work ------------------------------------------------------------------------------------
 
+def geojson_text(collection: dict) -> str:
+    """A GeoJSON FeatureCollection as text, one feature per line: readable, and small diffs when a layout changes
+    (the generated fields in ``data/fields/``)."""
+    head = {k: v for k, v in collection.items() if k != "features"}
+    lines = [json.dumps(f, separators=(", ", ": ")) for f in collection["features"]]
+    body = json.dumps(head, indent=1)[:-2]
+    return body + ',\n "features": [\n  ' + ",\n  ".join(lines) + "\n ]\n}\n"
+
+
 def _as_path(path: str | Path, what: str) -> Path:
     if "\0" in os.fspath(path):
         raise InputError(f"{what} {str(path)!r} contains a NUL character")

@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from paper_repro.config import FIELDS_DIR  # noqa: E402
-from paper_repro.fileio import atomic_write_text  # noqa: E402
+from paper_repro.fileio import atomic_write_text, geojson_text  # noqa: E402
 from paper_repro.field.geodesy import geodetic_from_local  # noqa: E402
 from paper_repro.pipeline.map import Origin  # noqa: E402
 
@@ -81,19 +81,11 @@ def build() -> dict:
             "features": features}
 
 
-def render(collection: dict) -> str:
-    """One feature per line: readable, and small diffs when the layout changes."""
-    head = {k: v for k, v in collection.items() if k != "features"}
-    lines = [json.dumps(f, separators=(", ", ": ")) for f in collection["features"]]
-    body = json.dumps(head, indent=1)[:-2]
-    return body + ',\n "features": [\n  ' + ",\n  ".join(lines) + "\n ]\n}\n"
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=FIELDS_DIR / "rice_trial_60.geojson")
     args = ap.parse_args(argv)
-    text = render(build())
+    text = geojson_text(build())
     json.loads(text)                       # the hand-joined layout must still be valid JSON
     atomic_write_text(args.out, text)
     print(f"wrote {args.out} ({BLOCKS * PLOTS} plots)")

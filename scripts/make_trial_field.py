@@ -38,7 +38,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from paper_repro.config import FIELDS_DIR  # noqa: E402
-from paper_repro.fileio import atomic_write_text  # noqa: E402
+from paper_repro.fileio import atomic_write_text, geojson_text  # noqa: E402
 from paper_repro.field.geodesy import geodetic_from_local  # noqa: E402
 from paper_repro.pipeline.map import Origin  # noqa: E402
 
@@ -125,14 +125,6 @@ def trial_field(n_plots: int, seed: int = 0) -> dict:
             "features": features}
 
 
-def render(collection: dict) -> str:
-    """One feature per line: readable, and small diffs when the layout changes."""
-    head = {k: v for k, v in collection.items() if k != "features"}
-    lines = [json.dumps(f, separators=(", ", ": ")) for f in collection["features"]]
-    body = json.dumps(head, indent=1)[:-2]
-    return body + ',\n "features": [\n  ' + ",\n  ".join(lines) + "\n ]\n}\n"
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--plots", type=int, default=DEFAULT_PLOTS, help="number of plots (default 200)")
@@ -144,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: --plots must be in [1, {MAX_PLOTS}], got {args.plots}", file=sys.stderr)
         return 2
     out = args.out or FIELDS_DIR / f"trial_{args.plots}.geojson"
-    text = render(trial_field(args.plots, args.seed))
+    text = geojson_text(trial_field(args.plots, args.seed))
     json.loads(text)                       # the hand-joined layout must still be valid JSON
     atomic_write_text(out, text)
     print(f"wrote {out} ({args.plots} plots, seed {args.seed})")
