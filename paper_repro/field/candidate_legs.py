@@ -24,12 +24,11 @@ def candidate_legs(mission: MissionMap, neighbours: int | None = DEFAULT_NEIGHBO
     plot and its ``neighbours`` nearest plots, every leg to and from the start and the legs of the listed order,
     all in both directions (module docstring). A leg and its reverse are the same leg problem (costs.py), so
     both directions cost one solve."""
-    full = mission.candidate_legs(return_to_start=True)
     ids = mission.plot_ids
     if neighbours is not None and neighbours < 0:
         raise InputError(f"neighbours must be >= 0, got {neighbours}")
     if not neighbours or len(ids) <= max(neighbours + 1, AUTO_EXACT_MAX):
-        return full
+        return mission.candidate_legs(return_to_start=True)
     pos = np.array([mission.point(p).position for p in ids])
     dist = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
     near: set[tuple[str, str]] = set()
@@ -39,5 +38,10 @@ def candidate_legs(mission: MissionMap, neighbours: int | None = DEFAULT_NEIGHBO
     s, listed = mission.start.id, mission.listed_order
     for a, b in zip(listed[:-1], listed[1:]):
         near.update({(a, b), (b, a)})
-    keep = {(a, b) for a, b in near if mission.allowed(a, b)}
-    return [leg for leg in full if leg[0] == s or leg[1] == s or leg in keep]
+    # the complete graph's order (mission.candidate_legs: start -> plot, plot -> plot row by row, plot -> start)
+    # without building its n^2 legs (13 s at 2000 plots)
+    rank = {p: k for k, p in enumerate(ids)}
+    keep = sorted(((a, b) for a, b in near if a != s and b != s and mission.allowed(a, b)),
+                  key=lambda leg: (rank[leg[0]], rank[leg[1]]))
+    return ([(s, b) for b in ids if mission.allowed(s, b)] + keep
+            + [(a, s) for a in ids if mission.allowed(a, s)])

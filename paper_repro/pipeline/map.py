@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -53,13 +54,20 @@ class MissionMap:
     def plot_ids(self) -> tuple[str, ...]:
         return tuple(w.id for w in self.waypoints)
 
+    @cached_property
+    def _by_id(self) -> dict[str, Waypoint]:
+        """Waypoints by id, the start first (the first of an id wins): :meth:`point` in constant time, since a
+        large field's matrix looks up its points once per leg (17 000 legs at 2000 plots)."""
+        index: dict[str, Waypoint] = {}
+        for w in (self.start, *self.waypoints):
+            index.setdefault(w.id, w)
+        return index
+
     def point(self, wid: str) -> Waypoint:
-        if wid == self.start.id:
-            return self.start
-        for w in self.waypoints:
-            if w.id == wid:
-                return w
-        raise InputError(f"{self.source or self.name}: unknown waypoint '{wid}'")
+        try:
+            return self._by_id[wid]
+        except KeyError:
+            raise InputError(f"{self.source or self.name}: unknown waypoint '{wid}'") from None
 
     def allowed(self, a: str, b: str) -> bool:
         return a != b and (self.edges is None or (a, b) in self.edges)
@@ -112,6 +120,24 @@ def _point(raw: Any, where: str) -> Waypoint:
     return Waypoint(wid, x, y, z)
 
 
+def _coincident_pair(pts: list[Waypoint], tol: float = 1e-6) -> tuple[Waypoint, Waypoint] | None:
+    """The first pair (in list order) of points closer than ``tol`` m, or None: a sweep along x after sorting,
+    comparing only points less than ``tol`` apart in x (n log n, not the n^2 of all pairs: 2 M pairs at 2000
+    plots)."""
+    order = sorted(range(len(pts)), key=lambda k: pts[k].x)
+    found = None
+    for pos, i in enumerate(order):
+        a = pts[i]
+        for j in order[pos + 1:]:
+            b = pts[j]
+            if b.x - a.x >= tol:
+                break
+            if math.dist((a.x, a.y, a.z), (b.x, b.y, b.z)) < tol:
+                pair = (min(i, j), max(i, j))
+                found = pair if found is None or pair < found else found
+    return None if found is None else (pts[found[0]], pts[found[1]])
+
+
 def map_from_dict(data: dict, where: str = "map") -> MissionMap:
     """Validate a map mapping (the schema of ``data/maps/paper_fig3.yaml``) and build a :class:`MissionMap`."""
     check_keys(data, _MAP_KEYS, where, required=("start", "waypoints"))
@@ -125,10 +151,9 @@ def map_from_dict(data: dict, where: str = "map") -> MissionMap:
     if dup:
         raise InputError(f"{where}: duplicate waypoint id '{dup[0]}'")
     pts = [start, *wps]
-    for i, a in enumerate(pts):
-        for b in pts[i + 1:]:
-            if math.dist((a.x, a.y, a.z), (b.x, b.y, b.z)) < 1e-6:
-                raise InputError(f"{where}: waypoints '{a.id}' and '{b.id}' are at the same point")
+    same = _coincident_pair(pts)
+    if same is not None:
+        raise InputError(f"{where}: waypoints '{same[0].id}' and '{same[1].id}' are at the same point")
     plots = [w.id for w in wps]
     listed = data.get("listed_order", plots)
     if not isinstance(listed, list):

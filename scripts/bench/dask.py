@@ -1,8 +1,12 @@
 """(f) An irregular field's exact matrix on 1 and 2 Dask workers; the surrogate against exact on it (wall, error,
-route), and the surrogate route on the paper map."""
+route), and the surrogate route on the paper map.
+
+The 1 -> 2 worker figure is given three ways, each run with its load (``common.LoadMonitor``): the wall ratio, the
+throughput ratio (legs solved per second of wall), and the per-worker rate (legs per second of a worker's own
+solve time), whose ratio falls below 1 when the two workers slow each other or other jobs take their cores: a
+wall ratio of 1.2x beside a per-worker ratio of 0.6x says the machine was shared, not that Dask scales badly."""
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -13,7 +17,7 @@ from paper_repro.pipeline.route import solve_route
 from paper_repro.testing import irregular_field
 
 from . import targets
-from .common import fmt_pct, leg_settings, paper_map
+from .common import LoadMonitor, fmt_pct, leg_settings, paper_map
 from .targets import POOL
 
 
@@ -35,16 +39,18 @@ def run(quick: bool, work: Path) -> dict:
                                dashboard_address=None)
         start_s = time.perf_counter() - tic
         try:
-            load0 = os.getloadavg()[0]
             with dask_executor(cluster.scheduler_address) as ex:
-                exact = LegCostEngine(cache_dir=work / f"dask-{n_workers}w", executor=ex,
-                                      progress=False).costs(field, p, settings)
+                with LoadMonitor() as load:
+                    exact = LegCostEngine(cache_dir=work / f"dask-{n_workers}w", executor=ex,
+                                          progress=False).costs(field, p, settings)
                 solve_s = exact.table.solve_s[exact.table.source == "solved"]
-                # mean legs in flight: were the workers kept busy? (solve_s is each solve's own wall time)
+                # mean legs in flight: were the workers kept busy? (solve_s is each solve's own wall time);
+                # legs/s: the throughput, solves over wall; per worker: over the workers' summed solve time
                 out["exact"][f"{n_workers}w"] = {"wall_s": exact.wall_s, "solves": exact.unique_solves,
-                                                 "cluster_start_s": start_s, "load_before": load0,
-                                                 "load_after": os.getloadavg()[0],
+                                                 "cluster_start_s": start_s, **load.record(),
                                                  "median_solve_s": float(solve_s.median()),
+                                                 "legs_per_s": exact.unique_solves / exact.wall_s,
+                                                 "legs_per_worker_s": exact.unique_solves / float(solve_s.sum()),
                                                  "legs_in_flight": float(solve_s.sum() / exact.wall_s)}
                 if n_workers == 2:
                     on_dask = LegCostEngine(cache_dir=work / "dask-surrogate", executor=ex, progress=False)
@@ -53,6 +59,12 @@ def run(quick: bool, work: Path) -> dict:
         finally:
             cluster.close()
     out["dask_speedup_2w"] = out["exact"]["1w"]["wall_s"] / out["exact"]["2w"]["wall_s"]
+    # the same ratio as throughputs (legs/s; equal to the wall ratio when both runs solve the same legs), and the
+    # per-worker throughput ratio: below 1 when the two workers were slowed by each other or by other jobs
+    out["legs_per_s"] = {k: v["legs_per_s"] for k, v in out["exact"].items()}
+    out["throughput_ratio_2w"] = out["exact"]["2w"]["legs_per_s"] / out["exact"]["1w"]["legs_per_s"]
+    out["per_worker_ratio_2w"] = out["exact"]["2w"]["legs_per_worker_s"] / out["exact"]["1w"]["legs_per_worker_s"]
+    out["load_high"] = any(v["load_high"] for v in out["exact"].values())
     rel = ((cold.table.cost_J - exact.table.cost_J) / exact.table.cost_J).abs()
     r_exact = solve_route(field, exact.table, "auto")
     r_sur = solve_route(field, cold.table, "auto")
@@ -86,15 +98,24 @@ def section(res: dict) -> list[str]:
     s = f["surrogate"]
     lines = ["", f"## (f) {f['field']}: {f['plots']} plots, {f['legs']} legs "
              f"({f['leg_length_m'][0]:.2f}-{f['leg_length_m'][1]:.1f} m), {f['settings_nodes']} nodes", "",
-             "| run | solves | wall s |", "|---|---|---|"]
+             "| run | solves | wall s | legs/s |", "|---|---|---|---|"]
     for k, v in f["exact"].items():
+        others = v.get("others_cpu_cores")
+        load = (f"load {v['load_before']:.1f} / {v['load_after']:.1f}{' HIGH' if v.get('load_high') else ''}"
+                + ("" if others is None else f", {others:.1f} cores busy with other jobs"))
         lines.append(f"| exact, Dask {k[0]} worker(s) (median solve {v['median_solve_s']:.2f} s, "
-                     f"{v['legs_in_flight']:.2f} legs in flight, load {v['load_before']:.1f}) | {v['solves']} | "
-                     f"{v['wall_s']:.1f} |")
+                     f"{v['legs_in_flight']:.2f} legs in flight, {load}) | {v['solves']} | {v['wall_s']:.1f} | "
+                     f"{v['legs_per_s']:.2f} |" if "legs_per_s" in v else
+                     f"| exact, Dask {k[0]} worker(s) | {v['solves']} | {v['wall_s']:.1f} | |")
+    ratio = (f"Dask 1 -> 2 workers: {f['dask_speedup_2w']:.2f}x in wall time"
+             + ("" if "throughput_ratio_2w" not in f else
+                f", {f['throughput_ratio_2w']:.2f}x in legs/s ({f['legs_per_s']['1w']:.2f} -> "
+                f"{f['legs_per_s']['2w']:.2f}); each worker's own rate {f['per_worker_ratio_2w']:.2f}x of the single "
+                f"worker's{' (load HIGH: other jobs competed, the ratio understates the code)' if f['load_high'] else ''}"))
     return lines + [
-        f"| surrogate, cold (fit on 2 workers) | {s['cold_solves']} | {s['cold_wall_s']:.1f} |",
-        f"| surrogate, model cached | 0 | {s['warm_wall_s']:.3f} |", "",
-        f"Dask 1 -> 2 workers: {f['dask_speedup_2w']:.2f}x. Surrogate: {s['speedup_cold']:.1f}x faster "
+        f"| surrogate, cold (fit on 2 workers) | {s['cold_solves']} | {s['cold_wall_s']:.1f} | |",
+        f"| surrogate, model cached | 0 | {s['warm_wall_s']:.3f} | |", "",
+        f"{ratio}. Surrogate: {s['speedup_cold']:.1f}x faster "
         f"cold, {s['speedup_warm']:.0f}x with the model cached.", "",
         f"Surrogate ({s['fit_solves']} fit + {s['held_out_solves']} held-out solves over "
         f"{s['length_range_m'][0]:g}-{s['length_range_m'][1]:g} m): worst held-out error "

@@ -203,3 +203,73 @@ def test_default_run_does_not_import_dask(small_map):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stderr.strip().splitlines()[-1] == "0 []"
+
+
+# --- a scheduler and workers started as their own processes, as on a real cluster (docs/cluster.md) -----------
+
+def _solve_compute_s(address: str) -> float:
+    """Seconds the scheduler's workers have spent computing leg-solve tasks (the executor's ``_solve_one``), kept
+    by the scheduler after the tasks themselves are forgotten."""
+    from distributed import Client
+
+    with Client(address, set_as_default=False, timeout=30) as client:
+        return client.run_on_scheduler(lambda dask_scheduler: sum(
+            tp.all_durations.get("compute", 0.0) for prefix, tp in dask_scheduler.task_prefixes.items()
+            if "solve_one" in prefix))
+
+
+@pytest.fixture(scope="module")
+def cli_cluster(tmp_path_factory):
+    """``dask scheduler`` and ``dask worker`` (two processes of one thread) started with the ``dask`` command on
+    127.0.0.1, the way docs/cluster.md starts them on a cluster's nodes; the address is read from the scheduler
+    file, as a batch job would hand it on."""
+    from distributed import Client
+
+    folder = tmp_path_factory.mktemp("dask-cli")
+    dask = Path(sys.executable).with_name("dask")
+    scheduler_file = folder / "scheduler.json"
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(scheduler_file)], stdout=subprocess.DEVNULL,
+                              stderr=(folder / "scheduler.log").open("w"))]
+    try:
+        deadline = time.monotonic() + 60
+        while not scheduler_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(scheduler_file.read_text())["address"]
+        procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "2", "--nthreads", "1",
+                                       "--no-dashboard", "--local-directory", str(folder / "workers")],
+                                      stdout=subprocess.DEVNULL, stderr=(folder / "worker.log").open("w")))
+        with Client(address, set_as_default=False, timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for proc in reversed(procs):           # the workers first, so that they do not wait for a gone scheduler
+            proc.terminate()
+            try:
+                proc.wait(30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+@pytest.mark.slow
+def test_plan_on_a_scheduler_and_workers_of_their_own(cli_cluster, irregular_map, params, serial, tmp_path,
+                                                       write_yaml, cli):
+    path = write_yaml(tmp_path / "irregular.yaml", IRREGULAR)
+    assert _solve_compute_s(cli_cluster) == 0
+    # the legs of SETTINGS on reference [8]'s vehicle: the problems the serial fixture solved in this process
+    code, stdout, err = cli("plan", path, "--speed", SETTINGS.speed, "--nodes", SETTINGS.nodes, "--params",
+                            config.DEFAULT_PARAMS, "--leg-costs", "exact", "--scheduler", cli_cluster,
+                            "--cache-dir", tmp_path / "cache", "--json")
+    assert code == 0, err
+    plan = json.loads(stdout)
+    # the legs to and from S are solved first (an unreachable plot is reported early), the rest after them
+    assert plan["legs"]["distinct"] == 15 == plan["legs"]["solved"] + plan["legs"]["cache_hits"]
+    assert _solve_compute_s(cli_cluster) > 0.1 * 15                            # the solves ran on the cluster
+    tour = plan["order"]
+    assert tour[0] == tour[-1] == "S" and sorted(tour[1:-1]) == [f"P{i}" for i in range(1, 6)]
+    assert sorted(p for s in plan["sorties"] for p in s["plots"]) == sorted(tour[1:-1])
+    # the legs the workers solved, read back from the plan's cache in this process, are bitwise the serial ones
+    again = LegCostEngine(cache_dir=tmp_path / "cache", workers=1, progress=False).costs(irregular_map, params,
+                                                                                         SETTINGS)
+    assert again.unique_solves == 0 and again.table.cost_J.tolist() == serial.table.cost_J.tolist()

@@ -93,9 +93,24 @@ def build_graph(mission: MissionMap, table: pd.DataFrame, *, speed: float | None
         elif not (math.isnan(duration) or (math.isfinite(duration) and duration > 0)):
             raise InputError(f"{leg}: duration_s must be a finite number of seconds > 0, got {duration!r}")
         g.add_edge(a, b, cost_J=cost, length_m=float(length), duration_s=float(duration))
-    g.graph["missing_legs"] = tuple(leg for leg in mission.candidate_legs(return_to_start=True)
-                                    if not g.has_edge(*leg))
+    g.graph["missing_legs"] = _missing_legs(mission, g)
     return g
+
+
+def _missing_legs(mission: MissionMap, g: nx.DiGraph) -> tuple[tuple[str, str], ...]:
+    """``mission.candidate_legs(return_to_start=True)`` that are not edges of ``g``, in that order, without
+    building the complete graph's legs first (4 M at 2000 plots, where the sparse candidate legs leave almost all
+    of them out)."""
+    s, plots = mission.start.id, mission.plot_ids
+    succ = {a: set(g.succ[a]) for a in g}      # plain sets: a networkx AtlasView's ``in`` is a Python call
+    out = [(s, b) for b in plots if b not in succ[s] and mission.allowed(s, b)]
+    if mission.edges is None:                  # every leg allowed: only the graph's adjacency to look up
+        for a in plots:
+            out += [(a, b) for b in plots if b not in succ[a] and b != a]
+    else:
+        out += [(a, b) for a in plots for b in plots if mission.allowed(a, b) and b not in succ[a]]
+    out += [(a, s) for a in plots if s not in succ[a] and mission.allowed(a, s)]
+    return tuple(out)
 
 
 def missing_legs(graph: nx.DiGraph, closed: bool) -> tuple[tuple[str, str], ...]:
