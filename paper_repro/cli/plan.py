@@ -265,8 +265,14 @@ def _print_table(result: PlanResult, wall: float, vehicle: dict, timing: dict[st
           f"{tour.length_m:.1f} m, eq. 14 {tour.cost_J / 1e3:.2f} kJ, {tour.duration_s:.1f} s")
     single = "feasible" if plan.feasible_single_flight else "INFEASIBLE"
     cut = "" if plan.single_flight_cutoff_s is None else f", voltage cut-off at {plan.single_flight_cutoff_s:.1f} s"
-    print(f"  single flight from SoC {_pct(plan.soc0)}: {single} (ends at SoC {_pct(plan.single_flight_end_soc)}"
-          f"{cut}; reserve {_pct(plan.reserve)})")
+    if plan.single_flight_bound is not None:     # decided by the bound, not flown (verify.single_flight_bound)
+        least, most, factor = plan.single_flight_bound
+        print(f"  single flight from SoC {_pct(plan.soc0)}: {single} (by a bound, not simulated: any tour needs at "
+              f"least {least / 1e3:.1f} kJ, over {factor:g} x the {most / 1e3:.1f} kJ the pack delivers at most "
+              f"above the reserve {_pct(plan.reserve)})")
+    else:
+        print(f"  single flight from SoC {_pct(plan.soc0)}: {single} (ends at SoC {_pct(plan.single_flight_end_soc)}"
+              f"{cut}; reserve {_pct(plan.reserve)})")
     print(f"  {'sortie':>6} {'plots':>5} {'start SoC':>9} {'end SoC':>8} {'energy kJ':>10} {'time s':>8}  verified")
     for k, s in enumerate(plan.sorties, start=1):
         print(f"  {k:>6} {len(s.plots):>5} {_pct(s.start_soc):>9} {_pct(s.end_soc):>8} {s.energy_J / 1e3:>10.2f} "

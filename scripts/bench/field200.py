@@ -6,21 +6,35 @@ after, and the energy gap to the plan made with exact leg costs everywhere.
 The exact reference is the same command with ``--leg-costs exact`` on one worker (the machine's other core is left
 to whoever else runs) and legs equal within ``merge_m`` sharing one solve (the trial's plots are on a rotated
 grid: its 899 distinct neighbour and take-off legs are 239 problems to within a millimetre); its cache is kept in
-``results/`` (``reference_cache``) so that it is solved once, not on every ``make bench``. The gap is the planned
-(simulated) energy of the timed run over the reference's, minus one: both plans are flown by the same
-simulation, so it measures only what the leg costs changed in the route and the split."""
+``results/`` (``reference_cache``) so that it is solved once, not on every ``make bench``.
+
+The gap of one plan to the other mixes two effects, which are measured apart (:func:`separate`):
+
+(a) *the leg-cost error*: the timed plan's own sorties re-costed with the exact leg costs (eq. 14 and the
+    autopilot's terms, ``vrp.sortie_arcs``) against their cost as planned, and re-flown by the simulation (which
+    reads no leg cost: the same flight, so the same energy);
+(b) *the search's spread*: the VRP's sorties (``vrp.vrp_sorties``, verified) on the same graph with each of
+    ``seeds``, on the surrogate's costs and on the exact ones. Near-ties between routes make a plan move by about
+    a per cent from one seed to another (or when a leg cost moves by 1e-5); the plan-to-plan gap is only
+    meaningful against that spread.
+
+The graphs, the flight spec and the plots are what ``plan_field`` hands the VRP in the command itself (captured
+by running the command's own code in this process on the warm caches)."""
 from __future__ import annotations
 
 import importlib.util
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+from unittest import mock
 
 from paper_repro import config
+from paper_repro.fileio import geojson_text
 
 from . import targets
 
@@ -35,7 +49,7 @@ def _field(plots: int, seed: int, work: Path) -> Path:
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     path = work / f"trial_{plots}_{seed}.geojson"
-    path.write_text(mod.render(mod.trial_field(plots, seed)), encoding="utf-8")
+    path.write_text(geojson_text(mod.trial_field(plots, seed)), encoding="utf-8")
     return path
 
 
@@ -54,7 +68,85 @@ def plan_run(field: Path, cache: Path, export: Path, extra: list[str]) -> dict:
             "timing": out["timing"], "energy_J": out["energy_J"], "cost_J": out["cost_J"],
             "sorties": len(out["sorties"]), "battery_swaps": out["battery_swaps"], "legs": out["legs"],
             "surrogate": out.get("surrogate", []), "exports": len(out["exports"]),
+            "sorties_detail": [{k: s[k] for k in ("plots", "start_soc", "energy_J", "cost_J")} for s in out["sorties"]],
             "stderr_tail": done.stderr.strip().splitlines()[-2:]}
+
+
+class _Captured(Exception):
+    pass
+
+
+def vrp_inputs(argv: list[str]) -> dict:
+    """What ``paper-repro plan ARGV`` hands ``plan_sorties_vrp`` (mission, graph, tour, spec, soc0): the command's
+    own code run in this process up to there (leg costs from its cache, the route), then stopped."""
+    from paper_repro.cli import build_parser
+    from paper_repro.cli import plan as cli_plan
+    from paper_repro.field.sorties import split
+    seen = {}
+
+    def grab(mission, graph, tour, spec, soc0=1.0, **_):
+        seen.update(mission=mission, graph=graph, tour=tour, spec=spec, soc0=soc0)
+        raise _Captured
+
+    with mock.patch.object(split, "plan_sorties_vrp", grab):
+        try:
+            cli_plan._run(build_parser().parse_args(["plan", *argv]))
+        except _Captured:
+            pass
+    if not seen:
+        raise RuntimeError(f"plan {' '.join(argv)}: no VRP was made (one sortie, or --sorties split)")
+    return seen
+
+
+def _recost(inputs: dict, sorties: list[dict]) -> float:
+    """Total cost (J) of ``sorties`` (the --json ones) on ``inputs``' graph: ``sortie_arcs`` over each route."""
+    from paper_repro.field.sorties.vrp import sortie_arcs
+    total = 0.0
+    for s in sorties:
+        arcs = sortie_arcs(inputs["graph"], inputs["mission"], inputs["spec"], s["plots"])
+        total += arcs.route_sum(tuple(range(arcs.n)))
+    return total
+
+
+def seed_plans(inputs: dict, seeds) -> list[dict]:
+    """The VRP's verified sorties on ``inputs``' graph with each seed (the plots in the map's listed order, as the
+    command numbers them): energy (simulated), cost, sorties and the search's wall seconds."""
+    from paper_repro.field.sorties.vrp import vrp_sorties
+    m = inputs["mission"]
+    out = []
+    for seed in seeds:
+        load0 = os.getloadavg()[0]
+        tic = time.perf_counter()
+        sorties, _, stats = vrp_sorties(m, inputs["graph"], inputs["spec"], inputs["soc0"], plots=m.plot_ids,
+                                        seed=seed)
+        out.append({"seed": seed, "energy_J": sum(s.energy_J for s in sorties),
+                    "cost_J": sum(s.cost_J for s in sorties), "sorties": len(sorties),
+                    "search_s": stats.search_wall_s, "wall_s": time.perf_counter() - tic, "load_before": load0})
+    return out
+
+
+def _spread(plans: list[dict]) -> dict:
+    e = [p["energy_J"] for p in plans]
+    return {"best_J": min(e), "worst_J": max(e), "mean_J": statistics.fmean(e),
+            "spread": max(e) / min(e) - 1.0, "plans": plans}
+
+
+def separate(timed: dict, timed_argv: list[str], reference_argv: list[str], seeds) -> dict:
+    """(a) and (b) of the module docstring, on the warm caches the two runs left."""
+    sur, exact = vrp_inputs(timed_argv), vrp_inputs(reference_argv)
+    planned = sum(s["cost_J"] for s in timed["sorties_detail"])
+    as_planned = _recost(sur, timed["sorties_detail"])       # the same graph the command planned on: = planned
+    recost = _recost(exact, timed["sorties_detail"])
+    spec, m = sur["spec"], sur["mission"]
+    reflown = sum(spec.fly(m, s["plots"], s["start_soc"]).flight.electric_energy_J for s in timed["sorties_detail"])
+    flown = sum(s["energy_J"] for s in timed["sorties_detail"])
+    spread_sur, spread_exact = _spread(seed_plans(sur, seeds)), _spread(seed_plans(exact, seeds))
+    return {"leg_cost_error": {"planned_cost_J": planned, "recomputed_cost_J": as_planned,
+                               "exact_cost_J": recost, "cost_error": recost / planned - 1.0,
+                               "flown_J": flown, "reflown_J": reflown, "energy_error": reflown / flown - 1.0},
+            "search_spread": {"seeds": list(seeds), "surrogate": spread_sur, "exact": spread_exact},
+            "gap_best": spread_sur["best_J"] / spread_exact["best_J"] - 1.0,
+            "gap_mean": spread_sur["mean_J"] / spread_exact["mean_J"] - 1.0}
 
 
 def run(quick: bool, work: Path) -> dict:
@@ -62,13 +154,20 @@ def run(quick: bool, work: Path) -> dict:
     field = _field(t["plots"], t["seed"], work)
     cold = work / "field200-cold-cache"
     shutil.rmtree(cold, ignore_errors=True)
-    timed = plan_run(field, cold, work / "field200" / "x.plan", list(t["fast_args"]))
+    common = list(t.get("common_args", ()))                  # both runs' (the quick run's small pack)
+    timed_args = [*t["fast_args"], *common]
+    timed = plan_run(field, cold, work / "field200" / "x.plan", timed_args)
     ref_cache = config.RESULTS_DIR / t["reference_cache"]
-    reference = plan_run(field, ref_cache, work / "field200-ref" / "x.plan",
-                         ["--leg-costs", "exact", "--workers", "1", "--merge-legs", f"{t['merge_m']:g}"])
+    ref_args = ["--leg-costs", "exact", "--workers", "1", "--merge-legs", f"{t['merge_m']:g}", *common]
+    reference = plan_run(field, ref_cache, work / "field200-ref" / "x.plan", ref_args)
+    parts = {}
+    if timed["sorties"] > 1 and reference["sorties"] > 1:     # (b) needs a VRP: one sortie has no search
+        parts = separate(timed, [str(field), "--cache-dir", str(cold), *timed_args],
+                         [str(field), "--cache-dir", str(ref_cache), *ref_args], t["seeds"])
     return {"plots": t["plots"], "seed": t["seed"], "field": str(field), "timed": timed, "reference": reference,
             "energy_gap": timed["energy_J"] / reference["energy_J"] - 1.0,
-            "energy_gap_abs": abs(timed["energy_J"] / reference["energy_J"] - 1.0), "wall_s": timed["wall_s"]}
+            "energy_gap_abs": abs(timed["energy_J"] / reference["energy_J"] - 1.0), "wall_s": timed["wall_s"],
+            **parts}
 
 
 def section(res: dict) -> list[str]:
@@ -89,4 +188,23 @@ def section(res: dict) -> list[str]:
              f"kJ in {ref['sorties']} with exact leg costs everywhere ({ref['legs']['solved']} solves this run, "
              f"{ref['legs']['cache_hits']} from its kept cache; {ref['wall_s']:.0f} s): gap "
              f"{100 * f['energy_gap']:+.3f} %."]
+    if "leg_cost_error" in f:
+        a, b = f["leg_cost_error"], f["search_spread"]
+
+        def row(name, sp):
+            e = ", ".join(f"{p['energy_J'] / 1e3:.2f}" for p in sp["plans"])
+            w = ", ".join(f"{p['search_s']:.1f}" for p in sp["plans"])
+            return (f"| {name} | {e} | {sp['best_J'] / 1e3:.2f} | {100 * sp['spread']:.2f} % | {w} | "
+                    f"{max(p['load_before'] for p in sp['plans']):.1f} |")
+        lines += ["", "The gap apart: (a) the leg-cost error, the timed plan's own sorties re-costed with the exact "
+                  f"leg costs, {a['cost_error']:+.1e} (relative) against their planned cost "
+                  f"({a['planned_cost_J'] / 1e3:.4f} -> {a['exact_cost_J'] / 1e3:.4f} kJ), re-flown "
+                  f"{a['energy_error']:+.1e} (the simulation reads no leg cost); (b) the search's spread, the VRP's "
+                  "verified sorties with seeds "
+                  f"{', '.join(map(str, b['seeds']))}:", "",
+                  "| leg costs | energy kJ by seed | best kJ | spread | search s | load (1 min) |", "|---|---|---|---|---|---|",
+                  row("surrogate", b["surrogate"]), row("exact", b["exact"]), "",
+                  f"Best against best: {100 * f['gap_best']:+.3f} %; mean against mean: {100 * f['gap_mean']:+.3f} %"
+                  + (" (the surrogate's seed-0 plan is the timed run's)." if b["seeds"][:1] == [0] and
+                     abs(b["surrogate"]["plans"][0]["energy_J"] / tm["energy_J"] - 1.0) < 1e-9 else ".")]
     return lines

@@ -44,21 +44,25 @@ STEPS: dict[str, dict[str, dict]] = {
              "quick": {"plots": 6, "seed": 2024, "nodes": 11}},
     # paper-repro plan on scripts/make_trial_field.py's trial (seed 0 at 200 plots: data/fields/trial_200.geojson)
     # from an empty cache with a .plan export, against --leg-costs exact on one worker (legs within merge_m share a
-    # solve; its cache kept in results/reference_cache); fast_args: the timed run's options beyond the defaults
+    # solve; its cache kept in results/reference_cache); fast_args: the timed run's options beyond the defaults;
+    # common_args: both runs'; seeds: the VRP searches of the spread (field200.separate)
     "field200": {"full": {"plots": 200, "seed": 0, "fast_args": (), "merge_m": 0.001,
-                          "reference_cache": "cache-field200-exact"},
+                          "reference_cache": "cache-field200-exact", "seeds": (0, 1, 2, 3, 4),
+                          "common_args": ()},
                  "quick": {"plots": 12, "seed": 0, "fast_args": ("--leg-costs", "surrogate"), "merge_m": 0.001,
-                           "reference_cache": "cache-field12-exact"}},
+                           "reference_cache": "cache-field12-exact", "seeds": (0, 1),
+                           "common_args": ("--capacity", "2")}},   # a small pack: sorties, so a VRP to spread
     # paper-repro plan on make_trial_field.py's trials of each size, legs on a LocalCluster of `workers` Dask workers
     # (--scheduler), --neighbours candidate legs; a size past timeout_s (or failing) stops the larger ones; the
-    # route's gap to the 1-tree bound up to gap_up_to plots; takeoff "centre": the take-off moved to the field's
-    # middle; extra_args: options beyond the defaults, the same at every size so that the sizes differ only in
-    # size: the surrogate, and a pack of twice the Phantom 2's 5.2 Ah (the 2000-plot field spans about 250 x 280 m:
-    # its corner plots, 185 m from the centre, are out of one 5.2 Ah pack's reach there and back at 2 m/s)
+    # route's gap to the 1-tree bound up to gap_up_to plots; takeoff "field": the generator's, at the field's corner
+    # ("centre": moved to the middle, where it can fall within a metre of a plot, below the surrogate's design
+    # legs' reach); extra_args: options beyond the defaults, the same at every size so that the sizes differ only
+    # in size: the surrogate, and a pack of twice the Phantom 2's 5.2 Ah (the 2000-plot field spans about 250 x
+    # 280 m: from the corner its far plots, 510 m away, are out of one 5.2 Ah pack's reach there and back at 2 m/s)
     "scaling": {"full": {"plots": (50, 100, 200, 500, 1000, 2000), "seed": 0, "workers": 2, "neighbours": 6,
-                         "takeoff": "centre", "timeout_s": 3600, "gap_up_to": 2000,
+                         "takeoff": "field", "timeout_s": 3600, "gap_up_to": 2000,
                          "extra_args": ("--leg-costs", "surrogate", "--capacity", "10.4")},
-                "quick": {"plots": (50,), "seed": 0, "workers": 2, "neighbours": 6, "takeoff": "centre",
+                "quick": {"plots": (50,), "seed": 0, "workers": 2, "neighbours": 6, "takeoff": "field",
                           "timeout_s": 600, "gap_up_to": 50,
                           "extra_args": ("--leg-costs", "surrogate", "--capacity", "10.4")}},
     # paper-repro plan --sorties split vs vrp on each field (data/fields/NAME.geojson; trial_N not shipped: written by

@@ -128,7 +128,12 @@ def test_paper_map_from_44_percent_needs_sorties(paper_plan, paper_map, spec):
     plan = paper_plan.plan
     assert plan.reserve == DEFAULT_RESERVE and plan.soc0 == 0.44
     assert not plan.feasible_single_flight
-    assert plan.single_flight_end_soc < plan.reserve or plan.single_flight_cutoff_s is not None
+    if plan.single_flight_bound is None:
+        assert plan.single_flight_end_soc < plan.reserve or plan.single_flight_cutoff_s is not None
+    else:   # decided by verify.single_flight_bound, not flown: the flight it spared does fail
+        least, most, factor = plan.single_flight_bound
+        assert least > factor * most and plan.single_flight_end_soc != plan.single_flight_end_soc   # NaN
+        assert not spec.within_limits(spec.fly(paper_map, plan.tour.order[1:-1], plan.soc0))
     assert plan.tour.closed and plan.tour.proven_optimal
     assert len(plan.sorties) >= 2
     flown = [p for s in plan.sorties for p in s.plots]

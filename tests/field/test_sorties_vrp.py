@@ -20,6 +20,7 @@ from gekko_models.validation import InputError
 from paper_repro import config
 from paper_repro.field.sorties import (FlightSpec, check_sorties, estimate_end_soc, plan_sorties, plan_sorties_vrp,
                                       tour_legs, vrp_sorties)
+from paper_repro.field.sorties.verify import single_flight_bound
 from paper_repro.field.sorties.vrp import ENERGY_UNIT_J, energy_budget, route_end_soc, sortie_arcs
 from paper_repro.pipeline.battery import load_battery
 from paper_repro.pipeline.map import map_from_dict
@@ -202,6 +203,8 @@ def test_vrp_plan_is_verified_by_simulation(spec, field6):
     m, g, tour = field6
     plan = plan_sorties_vrp(m, g, tour, spec, 0.8, time_limit_s=1.0)
     assert not plan.feasible_single_flight and plan.split_of == "vrp" and len(plan.sorties) >= 2
+    assert plan.single_flight_bound is None and plan.single_flight_end_soc < spec.reserve   # the bound did not decide
+    assert plan.to_dict()["single_flight_decided_by"] == "simulation"
     assert sorted(p for s in plan.sorties for p in s.plots) == sorted(m.plot_ids)      # every plot exactly once
     for s in plan.sorties:
         assert s.order[0] == s.order[-1] == "S" and s.order[1:-1] == s.plots
@@ -227,6 +230,38 @@ def test_rejected_routes_are_replanned(monkeypatch, spec, field6):
     assert stats.replans >= 1 and stats.budget_rounds >= 1
     assert all(s.verified and len(s.plots) <= 2 for s in sorties)
     assert sorted(p for s in sorties for p in s.plots) == sorted(m.plot_ids)
+
+
+@pytest.mark.parametrize("method", ["vrp", "split"])
+def test_single_flight_decided_by_the_bound_is_not_flown(monkeypatch, spec, field6, method):
+    """From 22 % (2 % above the reserve) no tour of field6 fits the first pack by the bound of
+    ``verify.single_flight_bound``: the whole tour is not simulated, the plan carries the bound's numbers, and the
+    flight it spared does fail."""
+    m, g, tour = field6
+    bound = single_flight_bound(g, "S", tour.order[1:-1], spec, 0.22)
+    assert bound.infeasible and bound.tour_min_J > 2.0 * bound.deliverable_J
+    assert not single_flight_bound(g, "S", tour.order[1:-1], spec, 0.8).infeasible    # field6 at 0.8: flown
+    flown, original = [], FlightSpec.fly
+
+    def fly(self, mission, plots, soc0):
+        plots = tuple(plots)
+        flown.append(plots)
+        return original(self, mission, plots, soc0)
+
+    monkeypatch.setattr(FlightSpec, "fly", fly)
+    plan = (plan_sorties_vrp(m, g, tour, spec, 0.22, time_limit_s=0.5) if method == "vrp"
+            else plan_sorties(m, g, tour, spec, 0.22))
+    whole = tuple(tour.order[1:-1])
+    assert flown and all(s.plots != whole for s in plan.sorties)   # the premise: no sortie flies the whole tour
+    assert whole not in flown                                      # sorties flown, the whole tour not
+    assert not plan.feasible_single_flight and math.isnan(plan.single_flight_end_soc)
+    assert plan.single_flight_bound == (bound.tour_min_J, bound.deliverable_J, bound.factor)
+    d = plan.to_dict()
+    assert d["single_flight_decided_by"] == "bound" and d["single_flight_end_soc"] is None
+    assert d["single_flight_bound"]["tour_min_J"] == pytest.approx(bound.tour_min_J)
+    assert all(s.verified for s in plan.sorties)
+    monkeypatch.undo()
+    assert not spec.within_limits(spec.fly(m, tour.order[1:-1], 0.22))
 
 
 def test_a_tour_one_pack_flies_is_not_split(spec):

@@ -16,7 +16,8 @@ from gekko_models.validation import InputError
 from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS, candidate_legs
 from paper_repro.field.sorties.estimate import estimate_end_soc, tour_legs
 from paper_repro.field.sorties.types import FieldPlan, FlightSpec, Sortie, SortiePlan, check_soc
-from paper_repro.field.sorties.verify import SortieFlights, check_reachable, unreachable
+from paper_repro.field.sorties.verify import (SURE_INFEASIBLE_FACTOR, SortieFlights, check_reachable,
+                                             single_flight_bound, unreachable)
 from paper_repro.field.sorties.vrp import DEFAULT_SORTIES, VrpNoRoutes, check_sorties, plan_sorties_vrp
 from paper_repro.pipeline.costs import LegCostEngine
 from paper_repro.pipeline.map import MissionMap
@@ -24,10 +25,6 @@ from paper_repro.pipeline.route import Route, build_graph, listed_route, solve_g
 from paper_repro.timing import stage
 
 MAX_REPLANS = 50             # verification rounds; each bans at least one segment, so this is only a safeguard
-# A closed tour "cannot be flown on one pack" when a lower bound on its eq. 14 energy is this many times what the
-# pack can deliver at most (the simulated energy of a flight was within 0.3 % of its eq. 14 energy on the fields
-# planned so far; the factor leaves room for any model difference).
-SURE_INFEASIBLE_FACTOR = 2.0
 
 
 def check_tour_time_limit(n: int) -> float:
@@ -37,23 +34,11 @@ def check_tour_time_limit(n: int) -> float:
 
 
 def surely_several_sorties(graph: nx.DiGraph, mission: MissionMap, spec: FlightSpec, soc0: float) -> bool:
-    """True when no closed tour of the plots can be flown on the first pack, by a bound with room to spare: every
-    node is entered once, by a leg no cheaper than its cheapest candidate in-leg, and every plot is held over, so
-    a tour costs at least the sum of those (eq. 14 and hover power; the autopilot's climbs left out); a pack can
-    deliver at most its charge above the reserve at the highest voltage the model reaches, E0 + A (the
-    polarisation, the exponential zone's decay and the ohmic drop only lower it during a discharge). True when
-    the first exceeds :data:`SURE_INFEASIBLE_FACTOR` times the second."""
-    nodes = [mission.start.id, *mission.plot_ids]
-    entering = 0.0
-    for v in nodes:
-        costs = [d["cost_J"] for _, _, d in graph.in_edges(v, data=True)]
-        if not costs:
-            return False
-        entering += min(costs)
-    bound = entering + len(mission.plot_ids) * spec.hold_leg()[0]
-    b = spec.battery
-    deliverable = max(0.0, soc0 - spec.reserve) * b.capacity_Ah * 3600.0 * (b.E0 + b.A)
-    return bound > SURE_INFEASIBLE_FACTOR * deliverable
+    """True when no closed tour of the map's plots can be flown on the first pack, by the bound of
+    ``verify.single_flight_bound`` (its least tour energy over :data:`SURE_INFEASIBLE_FACTOR` times what the pack
+    can deliver)."""
+    bound = single_flight_bound(graph, mission.start.id, mission.plot_ids, spec, soc0)
+    return bound is not None and bound.infeasible
 
 
 @dataclass(frozen=True)
@@ -200,13 +185,21 @@ def plan_sorties(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: Flig
     verification wins. Candidates are verified in order of their estimated split energy, which can only grow
     under verification (it only removes segments), so one whose estimate is already above the best verified
     energy is not flown. ``simulate=False`` trusts the estimate instead (no full simulation;
-    sorties are reported unverified with NaN simulated energy), e.g. to split a baseline order cheaply."""
+    sorties are reported unverified with NaN simulated energy), e.g. to split a baseline order cheaply. With
+    ``simulate``, the single flight is not flown where ``verify.single_flight_bound`` shows no tour fits one pack
+    (the plan carries the bound's numbers instead)."""
     soc0 = check_soc(soc0)
     if not tour.closed:
         raise InputError("sorties: the tour must return to the start (solve the route with return_to_start)")
     n = len(tour.order) - 2
     main = _Splitter(mission, graph, tour.order[1:-1], spec, soc0, simulate)
-    if simulate:
+    bound = single_flight_bound(graph, mission.start.id, main.legs.plots, spec, soc0) if simulate else None
+    by_bound = None
+    if bound is not None and bound.infeasible:     # no tour fits one pack: the single flight is not flown
+        feasible_single, single_soc, single_cut, single_energy = False, math.nan, None, math.nan
+        by_bound = (bound.tour_min_J, bound.deliverable_J, bound.factor)
+        main.verdict[(0, n, soc0)] = False
+    elif simulate:
         single = main.flights.fly(0, n, soc0)
         feasible_single = spec.within_limits(single)
         single_soc, single_cut = single.final_soc, single.cutoff_time_s
@@ -233,7 +226,8 @@ def plan_sorties(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: Flig
     return SortiePlan(tour=tour, sorties=best.sorties(split), soc0=soc0, reserve=spec.reserve,
                       feasible_single_flight=feasible_single, single_flight_end_soc=single_soc,
                       single_flight_cutoff_s=single_cut, single_flight_energy_J=single_energy,
-                      initial_battery_used=split.initial, replans=best.replans, split_of=source)
+                      initial_battery_used=split.initial, replans=best.replans, split_of=source,
+                      single_flight_bound=by_bound)
 
 
 def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,

@@ -76,6 +76,9 @@ class SortiePlan:
     initial_battery_used: bool          # False: the initial pack is replaced before the first sortie
     replans: int                        # verification rounds that found a failing sortie
     split_of: str = "tour"              # the sequence the sorties split: 'tour' or a giant_tours name; 'vrp': routed
+    # (least energy of any tour J, most the pack delivers above the reserve J, factor) when that bound, not a
+    # simulation, showed the single flight infeasible (``verify.single_flight_bound``; end SoC and energy then NaN)
+    single_flight_bound: tuple[float, float, float] | None = None
 
     @property
     def order(self) -> tuple[str, ...]:
@@ -103,6 +106,10 @@ class SortiePlan:
                 "single_flight_end_soc": _num(self.single_flight_end_soc),
                 "single_flight_cutoff_s": _num(self.single_flight_cutoff_s),
                 "single_flight_energy_J": _num(self.single_flight_energy_J),
+                "single_flight_decided_by": ("bound" if self.single_flight_bound is not None else "estimate"
+                                             if math.isnan(self.single_flight_energy_J) else "simulation"),
+                "single_flight_bound": None if self.single_flight_bound is None else dict(
+                    zip(("tour_min_J", "deliverable_J", "factor"), map(float, self.single_flight_bound))),
                 "battery_soc": self.soc0, "reserve": self.reserve, "battery_swaps": self.battery_swaps,
                 "initial_battery_used": self.initial_battery_used, "replans": self.replans,
                 "split_of": self.split_of,

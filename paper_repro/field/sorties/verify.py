@@ -1,9 +1,11 @@
 """Verification by the full simulation (``simulate_mission``: the closed-loop 6-DOF flight and the battery):
 every sortie a plan reports is flown, and so is every plot that the cheap estimate rejects alone, before the
-plot is reported unreachable."""
+plot is reported unreachable. The single flight of a whole tour is not flown where a bound already shows that no
+pack can fly it (:func:`single_flight_bound`)."""
 from __future__ import annotations
 
-from typing import Iterable
+from dataclasses import dataclass
+from typing import Iterable, Sequence
 
 import networkx as nx
 
@@ -14,6 +16,45 @@ from paper_repro.field.sorties.types import FlightSpec
 from paper_repro.pipeline.map import MissionMap
 from paper_repro.pipeline.simulation import MissionResult
 from paper_repro.timing import stage
+
+
+# A closed tour "cannot be flown on one pack" when a lower bound on its eq. 14 energy is this many times what the
+# pack can deliver at most (the simulated energy of a flight was within 0.3 % of its eq. 14 energy on the fields
+# planned so far; the factor leaves room for any model difference).
+SURE_INFEASIBLE_FACTOR = 2.0
+
+
+@dataclass(frozen=True)
+class SingleFlightBound:
+    """Whether one pack can fly a closed tour, bounded without a simulation (:func:`single_flight_bound`): any
+    tour costs at least ``tour_min_J``; the pack delivers at most ``deliverable_J`` above the reserve."""
+    tour_min_J: float
+    deliverable_J: float
+    factor: float = SURE_INFEASIBLE_FACTOR
+
+    @property
+    def infeasible(self) -> bool:
+        """True when the tour's least energy exceeds ``factor`` times the most the pack delivers."""
+        return self.tour_min_J > self.factor * self.deliverable_J
+
+
+def single_flight_bound(graph: nx.DiGraph, start: str, plots: Sequence[str], spec: FlightSpec,
+                        soc0: float) -> SingleFlightBound | None:
+    """Bounds on a closed tour S -> ``plots`` -> S on the first pack (at ``soc0``), with room to spare: every node
+    is entered once, by a leg no cheaper than its cheapest in-leg in ``graph`` (eq. 14 ``cost_J``), and every plot
+    is held over (hover power), so a tour costs at least the sum of those (the autopilot's climbs left out); a pack
+    can deliver at most its charge above the reserve at the highest voltage the model reaches, E0 + A (the
+    polarisation, the exponential zone's decay and the ohmic drop only lower it during a discharge). None when a
+    node has no in-leg (no tour, nothing to bound)."""
+    entering = 0.0
+    for v in (start, *plots):
+        costs = [d["cost_J"] for _, _, d in graph.in_edges(v, data=True)]
+        if not costs:
+            return None
+        entering += min(costs)
+    b = spec.battery
+    deliverable = max(0.0, soc0 - spec.reserve) * b.capacity_Ah * 3600.0 * (b.E0 + b.A)
+    return SingleFlightBound(entering + len(plots) * spec.hold_leg()[0], deliverable)
 
 
 class SortieFlights:

@@ -54,7 +54,7 @@ from gekko_models.validation import InputError
 
 from paper_repro.field.sorties.estimate import ESTIMATE_DT, TourLegs, _discharge, tour_legs
 from paper_repro.field.sorties.types import FlightSpec, Sortie, SortiePlan, check_soc
-from paper_repro.field.sorties.verify import unreachable
+from paper_repro.field.sorties.verify import single_flight_bound, unreachable
 from paper_repro.pipeline.battery import BatteryParams, simulate_discharge
 from paper_repro.pipeline.map import MissionMap
 from paper_repro.pipeline.route import Route, default_time_limit
@@ -68,7 +68,12 @@ VRP_SEED = 0                        # fixed: the same search on the same problem
 # The search's default budget is a number of iterations, so that the same problem gives the same sorties whatever
 # the machine's load (the notebook and the command must agree): 25 per plot, 5000 at 200 plots, about 6 to 13 s
 # on this 2-core machine; the rice trial's 60 plots converge in under 20 (the same 414.9 kJ at 2 and 20 s, seeds
-# 0 and 1). A wall-time cap of CAP_FACTOR times default_time_limit(n) only stops a search on a starved machine.
+# 0 and 1). The 200-plot trial is far from converged at 25 per plot (estimate only, no verification): seeds 0-4
+# spanned 1.0 % (surrogate leg costs) and 1.5 % (exact) of the sorties' cost, 0.8-2.7 % above the best found
+# (788.5 kJ); 50 per plot spanned 0.5 % and 0.4 % (seeds 0-2), 100 per plot 0.5 % and 1.0 %, and at equal
+# iterations one long search beat the best of several short ones. 50 per plot made the cold 200-plot plan 50-72 s
+# at a load of 4 (the 60 s target), and the verification's re-solves then met the wall-time cap, so 25 it stays.
+# A wall-time cap of CAP_FACTOR times default_time_limit(n) only stops a search on a starved machine.
 ITERATIONS_PER_PLOT = 25
 CAP_FACTOR = 4.0
 MAX_ROUNDS = 50                     # budget and verification rounds; each lowers a budget or raises the margin
@@ -210,11 +215,12 @@ class VrpSolution:
 
 
 def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: float | None,
-                     time_limit_s: float | None = None, initial_solution=None) -> VrpSolution:
+                     time_limit_s: float | None = None, initial_solution=None, seed: int = VRP_SEED) -> VrpSolution:
     """PyVRP on the sortie VRP (module docstring): fresh packs of ``budget_fresh_J`` each, and, unless
     ``budget_initial_J`` is None, one pack of ``budget_initial_J`` (the initial pack; flown first if used).
     ``time_limit_s``: wall seconds of the search; None: ``ITERATIONS_PER_PLOT`` iterations per plot (the same
-    sorties on any machine; capped at ``CAP_FACTOR * default_time_limit(n)`` wall seconds)."""
+    sorties on any machine; capped at ``CAP_FACTOR * default_time_limit(n)`` wall seconds); ``seed``: the search's
+    random stream."""
     import pyvrp
     from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
@@ -248,7 +254,7 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
         else:
             stop = MultipleCriteria([MaxIterations(ITERATIONS_PER_PLOT * n),
                                      MaxRuntime(CAP_FACTOR * default_time_limit(n))])
-        sol = pyvrp.solve(data, stop=stop, seed=VRP_SEED, collect_stats=False, display=False,
+        sol = pyvrp.solve(data, stop=stop, seed=seed, collect_stats=False, display=False,
                           initial_solution=init).best
     routes, initial = [], []
     for r in sol.routes():
@@ -298,12 +304,14 @@ class VrpStats:
 
 def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: float = 1.0, *,
                 plots: Sequence[str] | None = None, time_limit_s: float | None = None,
-                flights: _Flights | None = None, simulate: bool = True) -> tuple[tuple[Sortie, ...], bool, VrpStats]:
+                flights: _Flights | None = None, simulate: bool = True,
+                seed: int = VRP_SEED) -> tuple[tuple[Sortie, ...], bool, VrpStats]:
     """Verified sorties over ``plots`` (default the map's plots) from the VRP (module docstring): (sorties in
     flight order, whether the initial pack flies the first, stats). ``time_limit_s``: each PyVRP search's wall
     seconds (None: the iteration budget of :func:`solve_sortie_vrp`). ``simulate=False`` trusts the estimate
     instead (step 2 skipped; sorties reported unverified with NaN simulated energy and voltage), as
-    ``split.plan_sorties`` does.
+    ``split.plan_sorties`` does. ``seed``: the PyVRP search's (:func:`solve_sortie_vrp`); the plots are the VRP's
+    nodes in the order given, which the search's path also depends on.
 
     A plot whose sortie alone costs more than the fresh pack's budget is flown alone (any route through it costs
     more still): on a fresh pack if the estimate, or else the full simulation, accepts it, and reported
@@ -358,7 +366,7 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
             sub = arcs.subset(rest)
             tic = time.perf_counter()
             sol = solve_sortie_vrp(sub, budget[1.0], budget.get(soc0) if soc0 != 1.0 else None, limit,
-                                   previous[1] if previous is not None and previous[0] == rest else None)
+                                   previous[1] if previous is not None and previous[0] == rest else None, seed)
             wall += time.perf_counter() - tic
             solves += 1
             if not sol.feasible:
@@ -429,20 +437,30 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
 
 
 def plan_sorties_vrp(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: FlightSpec, soc0: float = 1.0, *,
-                     time_limit_s: float | None = None) -> SortiePlan:
-    """As ``split.plan_sorties``: ``tour`` (closed) checked on one pack from ``soc0`` by the full simulation and,
-    if it cannot be flown, the plots split into verified sorties by the VRP (:func:`vrp_sorties`;
-    ``split_of`` 'vrp')."""
+                     time_limit_s: float | None = None, seed: int = VRP_SEED) -> SortiePlan:
+    """As ``split.plan_sorties``: ``tour`` (closed) checked on one pack from ``soc0`` and, if it cannot be flown,
+    the plots split into verified sorties by the VRP (:func:`vrp_sorties`; ``split_of`` 'vrp'). The check is the
+    full simulation, unless ``verify.single_flight_bound`` already shows that no tour of the plots fits one pack
+    (the plan then carries the bound's numbers instead of a simulated end SoC). The VRP numbers the plots in the
+    map's listed order, not the tour's: the tour's search has a wall-time limit, so its order may change with the
+    machine's load, and the sorties would change with it."""
     soc0 = check_soc(soc0)
     if not tour.closed:
         raise InputError("sorties: the tour must return to the start (solve the route with return_to_start)")
     flights = _Flights(mission, spec)
     plots = tuple(tour.order[1:-1])
-    single = flights.fly(plots, soc0)
-    feasible = spec.within_limits(single)
-    common = dict(tour=tour, soc0=soc0, reserve=spec.reserve, feasible_single_flight=feasible,
-                  single_flight_end_soc=single.final_soc, single_flight_cutoff_s=single.cutoff_time_s,
-                  single_flight_energy_J=single.flight.electric_energy_J)
+    bound = single_flight_bound(graph, mission.start.id, plots, spec, soc0)
+    if bound is not None and bound.infeasible:
+        feasible, single = False, None
+        common = dict(tour=tour, soc0=soc0, reserve=spec.reserve, feasible_single_flight=False,
+                      single_flight_end_soc=math.nan, single_flight_cutoff_s=None, single_flight_energy_J=math.nan,
+                      single_flight_bound=(bound.tour_min_J, bound.deliverable_J, bound.factor))
+    else:
+        single = flights.fly(plots, soc0)
+        feasible = spec.within_limits(single)
+        common = dict(tour=tour, soc0=soc0, reserve=spec.reserve, feasible_single_flight=feasible,
+                      single_flight_end_soc=single.final_soc, single_flight_cutoff_s=single.cutoff_time_s,
+                      single_flight_energy_J=single.flight.electric_energy_J)
     if feasible:
         arcs = sortie_arcs(graph, mission, spec, plots)
         route = tuple(range(len(plots)))
@@ -450,7 +468,9 @@ def plan_sorties_vrp(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: 
                    single.flight.mission_time_s, soc0, single.final_soc,
                    float(np.nanmin(single.voltage[:single.end_index + 1])), True, "initial")
         return SortiePlan(sorties=(s,), initial_battery_used=True, replans=0, split_of="tour", **common)
-    sorties, initial_used, stats = vrp_sorties(mission, graph, spec, soc0, plots=plots, time_limit_s=time_limit_s,
-                                               flights=flights)
+    chosen = set(plots)
+    listed = tuple(p for p in mission.plot_ids if p in chosen)
+    sorties, initial_used, stats = vrp_sorties(mission, graph, spec, soc0, plots=listed, time_limit_s=time_limit_s,
+                                               flights=flights, seed=seed)
     return SortiePlan(sorties=sorties, initial_battery_used=initial_used, replans=stats.replans, split_of="vrp",
                       **common)
