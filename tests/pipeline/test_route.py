@@ -320,3 +320,71 @@ def test_impossible_leg_values_are_refused(column, value, fragment):
     table.loc[0, column] = value
     with pytest.raises(InputError, match=re.escape(fragment)):
         build_graph(mission, table)
+
+
+def _sparse_field_graph(n: int, neighbours: int):
+    """irregular_field(n) with distance costs on its candidate legs (``neighbours`` nearest plots), and the
+    complete graph's distance table."""
+    from paper_repro.field.candidate_legs import candidate_legs
+    from paper_repro.testing import irregular_field
+
+    mission = irregular_field(n, seed=0)
+    table = distance_table(mission, closed=True)
+    legs = set(candidate_legs(mission, neighbours))
+    keep = [(a, b) in legs for a, b in zip(table.waypoint_i, table.waypoint_f)]
+    return mission, build_graph(mission, table[keep]), table
+
+
+def test_missing_legs_cost_a_penalty_plus_their_detour():
+    """integer_costs: on a complete graph the legs alone (rounded to INTEGER_COST_SCALE units of the costliest);
+    a leg the graph lacks costs the penalty (n + 2) units plus the cheapest path over allowed legs, the legs back
+    to the start of an open path (free, not flown) left out of that path."""
+    from paper_repro.pipeline.route import INTEGER_COST_SCALE
+    from paper_repro.pipeline.route.problem import index_problem, integer_costs
+
+    mission = load_map(config.PAPER_MAP)
+    table = distance_table(mission, closed=True)
+    for closed in (False, True):
+        prob = index_problem(build_graph(mission, table), closed)
+        m = integer_costs(prob).matrix
+        cost = np.block([[np.zeros((1, 1)), prob.from_start[None, :]], [prob.to_start[:, None], prob.between]])
+        np.fill_diagonal(cost, 0.0)
+        assert np.array_equal(m, np.rint(cost * (INTEGER_COST_SCALE / cost.max())).astype(np.int64))
+    drop = ((table.waypoint_i == "P1") & (table.waypoint_f == "P3")) | (table.waypoint_f == "P2")
+    graph = build_graph(mission, table[~drop | (table.waypoint_i == "P1") & (table.waypoint_f == "P2")])
+    for closed in (False, True):                  # P2 is entered from P1 only; P1 -> P3 is missing
+        prob = index_problem(graph, closed)
+        costs = integer_costs(prob)
+        m, n, penalty = costs.matrix, prob.n, (prob.n + 2) * INTEGER_COST_SCALE
+        assert not costs.allowed[1, 3] and costs.allowed[1, 2]
+        # P1 -> P3 by its cheapest allowed detour (P1 -> P2 -> P3 or another), never through the free leg home
+        detours = [m[1, k] + m[k, 3] for k in range(closed, n + 1) if k not in (1, 3) and costs.allowed[1, k]
+                   and costs.allowed[k, 3]]
+        assert m[1, 3] - penalty == min(detours)
+        assert m[3, 2] - penalty == m[3, 1] + m[1, 2]           # into P2 only through P1
+        assert penalty < m[~costs.allowed & ~np.eye(n + 1, dtype=bool)].min()
+        assert m[~costs.allowed].max() < 2 * penalty
+
+
+def test_heuristic_finds_a_route_of_candidate_legs_on_a_sparse_field():
+    """300 plots, the legs to their 6 nearest plots only (about 2600 of the 90 000): in 1 s of CPU, HGS-CVRP
+    flies a closed tour over candidate legs only. With the same penalty for every missing leg it found none in
+    that time (issue 14)."""
+    mission, graph, table = _sparse_field_graph(300, 6)
+    assert graph.number_of_edges() < 0.03 * len(table)
+    r = solve_graph(graph, "hgs", True, time_limit_s=1.0)
+    assert sorted(r.order[1:301]) == sorted(mission.plot_ids) and r.order[0] == r.order[-1] == "S"
+    assert all(graph.has_edge(a, b) for a, b in r.legs)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("closed", [True, False])
+def test_heuristic_on_a_sparse_field_is_near_its_route_on_the_complete_graph(closed):
+    """The sparse field's route (closed tour and open path, 1 s of CPU each) within 3 % of HGS-CVRP's on the
+    complete graph in the same time (0.9 % and 0.4 % above it measured)."""
+    mission, graph, table = _sparse_field_graph(300, 6)
+    r = solve_graph(graph, "hgs", closed, time_limit_s=1.0)
+    assert sorted(r.order[1:301]) == sorted(mission.plot_ids) and len(r.order) == 301 + closed
+    assert all(graph.has_edge(a, b) for a, b in r.legs)
+    complete = solve_graph(build_graph(mission, table), "hgs", closed, time_limit_s=1.0)
+    assert r.cost_J <= 1.03 * complete.cost_J

@@ -17,8 +17,9 @@ from paper_repro.pipeline.route.problem import Problem, default_time_limit, inte
 
 HGS_SEED = 0               # fixed: the same search on the same problem
 # HGS-CVRP refuses distances whose largest is outside [0.1, 1e5] ("very small or large scale"), and the wrapper
-# then crashes the process; it compares costs to 1e-5 absolute. Scaled so, the costliest leg or the penalty for a
-# missing one is 1e4: 1e9 times the comparison threshold.
+# then crashes the process; it compares costs to 1e-5 absolute. Scaled so, the costliest entry (the costliest leg,
+# or on a sparse graph the dearest missing leg, below twice its penalty: ``integer_costs``) is 1e4: 1e9 times the
+# comparison threshold.
 HGS_MAX_COST = 1e4
 
 

@@ -75,10 +75,18 @@ class IntegerCosts:
     """A problem's legs as one integer matrix for the routing libraries, which want integer arc costs.
 
     Node 0 is the start, plot i is node i + 1. The search is always for a closed tour: an open path is a tour
-    whose legs back to the start cost nothing. A leg missing from the graph costs (n + 2) ``INTEGER_COST_SCALE``,
-    more than any route of allowed legs, rather than being forbidden: on sparse graphs the hard constraint left
-    OR-Tools' guided local search stuck in poor routes (up to 24 % above the optimum at 12 plots), the penalty did
-    not; a route that still uses one is refused by :meth:`plot_order`."""
+    whose legs back to the start cost nothing. A leg missing from the graph is not forbidden but costs a penalty,
+    (n + 2) ``INTEGER_COST_SCALE`` (more than any route of allowed legs), plus the cheapest way from its tail to
+    its head over allowed legs (the metric closure, :func:`closure_costs`), so that a search stuck with missing
+    legs is still drawn towards routes whose missing legs stand for short detours, and so towards routes of
+    allowed legs only. A hard constraint left OR-Tools' guided local search stuck in poor routes on sparse graphs
+    (up to 24 % above the optimum at 12 plots); a flat penalty, the same for every missing leg, gave the searches
+    no such direction: on the candidate legs of synthetic fields (6 nearest plots, ``paper_repro.testing``) HGS-CVRP
+    found no route of allowed legs in 1 s at 300 plots, in 3.5 s at 500 and on a 2000-plot trial in 60 s and 102 s,
+    and OR-Tools none at 300 plots in 5 s, where with the detour both found one (HGS-CVRP at 300 plots within 1 %
+    of its route on the complete graph); given 17 s at 300 plots, HGS-CVRP's route with the flat penalty was 11 %
+    dearer. A route that still uses a missing leg is refused by :meth:`plot_order`. On a complete graph no leg is
+    missing and the matrix is the legs' alone, as before."""
 
     matrix: np.ndarray       # (n + 1, n + 1) int64; 0 on the diagonal
     allowed: np.ndarray      # (n + 1, n + 1) bool: the leg exists
@@ -87,9 +95,12 @@ class IntegerCosts:
         """The plot indices of a tour given as its nodes after the start; ``no_path`` if it is not a route
         through every plot once over allowed legs (``who`` names the solver in that message)."""
         nodes = [int(v) for v in nodes]
-        legs = zip([0, *nodes], [*nodes, 0])
-        if sorted(nodes) != list(range(1, prob.n + 1)) or not all(self.allowed[a, b] for a, b in legs):
-            raise no_path(prob, f"{who} found none (there may be none)")
+        if sorted(nodes) != list(range(1, prob.n + 1)):
+            raise no_path(prob, f"{who} found none (its result is not one route through every plot)")
+        missing = sum(not self.allowed[a, b] for a, b in zip([0, *nodes], [*nodes, 0]))
+        if missing:
+            raise no_path(prob, f"{who} found none (its best route uses {missing} leg{'s' * (missing > 1)} "
+                                "the graph lacks; there may be none)")
         return tuple(v - 1 for v in nodes)
 
 
@@ -105,9 +116,30 @@ def integer_costs(prob: Problem) -> IntegerCosts:
     np.fill_diagonal(allowed, False)
     top = float(cost[allowed].max(initial=0.0))
     finite = np.isfinite(cost)
-    matrix = np.full(cost.shape, (n + 2) * INTEGER_COST_SCALE)      # a missing leg: dearer than any whole route
+    matrix = np.zeros(cost.shape)
     matrix[finite] = np.rint(cost[finite] * (INTEGER_COST_SCALE / top if top > 0 else 1.0))
+    missing = ~finite
+    if missing.any():                          # a missing leg: dearer than any whole route, plus its detour
+        penalty = (n + 2) * INTEGER_COST_SCALE
+        real = allowed.copy()
+        if not prob.closed:
+            real[1:, 0] = False                # the free legs back to the start of an open path are not flown
+        matrix[missing] = penalty + closure_costs(matrix, real, penalty)[missing]
     return IntegerCosts(matrix=matrix.astype(np.int64), allowed=allowed)
+
+
+def closure_costs(matrix: np.ndarray, allowed: np.ndarray, unreachable: float) -> np.ndarray:
+    """The metric closure of the directed legs ``allowed`` with costs ``matrix`` (integer-valued floats): the
+    cost of the cheapest path from node a to node b over them (Dijkstra, ``scipy.sparse.csgraph``; exact, as sums
+    of integers below 2^53), ``unreachable`` where there is none. A shortest path has at most n legs, so
+    with legs of at most ``INTEGER_COST_SCALE`` a finite closure stays below the penalty of a missing leg."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    a, b = np.nonzero(allowed)                 # explicit zeros stay legs of a csr matrix
+    dist = dijkstra(csr_matrix((matrix[a, b], (a, b)), shape=matrix.shape), directed=True)
+    dist[~np.isfinite(dist)] = unreachable
+    return dist
 
 
 def no_path(prob: Problem, why: str) -> InputError:
