@@ -2,15 +2,22 @@
 the load average around a measurement (:class:`LoadMonitor`) and the memory of a process tree (:class:`TreeMemory`)."""
 from __future__ import annotations
 
+import importlib.util
+import json
 import os
 import resource
+import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from gekko_models import LegSettings
 from paper_repro import config
+from paper_repro.fileio import geojson_text
 from paper_repro.pipeline.map import MissionMap, load_map
 from paper_repro.testing import sub_map
 
@@ -24,6 +31,41 @@ def paper_map(plots: int | None) -> MissionMap:
 def leg_settings(nodes: int | None) -> LegSettings:
     """1 m/s legs on ``nodes`` time points (None: the default grid)."""
     return LegSettings(speed=1.0) if nodes is None else LegSettings(speed=1.0, nodes=nodes)
+
+
+def trial_field_function() -> Callable[[int, int], dict]:
+    """``trial_field(n_plots, seed)`` of ``scripts/make_trial_field.py`` (a script, not a module of the package)."""
+    spec = importlib.util.spec_from_file_location("make_trial_field",
+                                                  config.REPO_ROOT / "scripts" / "make_trial_field.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.trial_field
+
+
+def trial_field_path(plots: int, seed: int, work: Path) -> Path:
+    """``data/fields/trial_<plots>.geojson`` when it is shipped and ``seed`` is 0; else the trial written to ``work``."""
+    shipped = config.FIELDS_DIR / f"trial_{plots}.geojson"
+    if seed == 0 and shipped.exists():
+        return shipped
+    path = work / f"trial_{plots}_{seed}.geojson"
+    path.write_text(geojson_text(trial_field_function()(plots, seed)), encoding="utf-8")
+    return path
+
+
+def plan_json(args: list[str]) -> tuple[dict, dict]:
+    """``paper-repro plan ARGS --json`` in a subprocess: its JSON, and the run (argv, wall_s, load before and after,
+    the last lines of its stderr).
+    A failed plan raises with the last line of its stderr."""
+    argv = [str(Path(sys.executable).with_name("paper-repro")), "plan", *args, "--json"]
+    load0 = os.getloadavg()
+    tic = time.perf_counter()
+    done = subprocess.run(argv, capture_output=True, text=True)
+    wall = time.perf_counter() - tic
+    if done.returncode != 0:
+        raise RuntimeError(f"plan {' '.join(args)} failed: {done.stderr.strip().splitlines()[-1:]}")
+    return json.loads(done.stdout), {"argv": argv[1:], "wall_s": wall, "load_before": list(load0),
+                                     "load_after": list(os.getloadavg()),
+                                     "stderr_tail": done.stderr.strip().splitlines()[-2:]}
 
 
 def quantiles(values) -> dict:

@@ -22,54 +22,26 @@ The graphs, the flight spec and the plots are what ``plan_field`` hands the VRP 
 by running the command's own code in this process on the warm caches)."""
 from __future__ import annotations
 
-import importlib.util
-import json
 import os
 import shutil
 import statistics
-import subprocess
-import sys
 import time
 from pathlib import Path
 from unittest import mock
 
 from paper_repro import config
-from paper_repro.fileio import geojson_text
 
 from . import targets
-
-SCRIPT = config.REPO_ROOT / "scripts" / "make_trial_field.py"
-
-
-def _field(plots: int, seed: int, work: Path) -> Path:
-    shipped = config.FIELDS_DIR / f"trial_{plots}.geojson"
-    if seed == 0 and shipped.exists():
-        return shipped
-    spec = importlib.util.spec_from_file_location("make_trial_field", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    path = work / f"trial_{plots}_{seed}.geojson"
-    path.write_text(geojson_text(mod.trial_field(plots, seed)), encoding="utf-8")
-    return path
+from .common import plan_json, trial_field_path
 
 
 def plan_run(field: Path, cache: Path, export: Path, extra: list[str]) -> dict:
     """One ``paper-repro plan --json`` in a subprocess: wall, timing, load before/after, energy, sorties."""
-    exe = Path(sys.executable).with_name("paper-repro")
-    argv = [str(exe), "plan", str(field), "--export", str(export), "--cache-dir", str(cache), "--json", *extra]
-    load0 = os.getloadavg()
-    tic = time.perf_counter()
-    done = subprocess.run(argv, capture_output=True, text=True)
-    wall = time.perf_counter() - tic
-    if done.returncode != 0:
-        raise RuntimeError(f"plan failed: {done.stderr.strip().splitlines()[-1:]}")
-    out = json.loads(done.stdout)
-    return {"argv": argv[1:], "wall_s": wall, "load_before": list(load0), "load_after": list(os.getloadavg()),
-            "timing": out["timing"], "energy_J": out["energy_J"], "cost_J": out["cost_J"],
+    out, run = plan_json([str(field), "--export", str(export), "--cache-dir", str(cache), *extra])
+    return {**run, "timing": out["timing"], "energy_J": out["energy_J"], "cost_J": out["cost_J"],
             "sorties": len(out["sorties"]), "battery_swaps": out["battery_swaps"], "legs": out["legs"],
             "surrogate": out.get("surrogate", []), "exports": len(out["exports"]),
-            "sorties_detail": [{k: s[k] for k in ("plots", "start_soc", "energy_J", "cost_J")} for s in out["sorties"]],
-            "stderr_tail": done.stderr.strip().splitlines()[-2:]}
+            "sorties_detail": [{k: s[k] for k in ("plots", "start_soc", "energy_J", "cost_J")} for s in out["sorties"]]}
 
 
 class _Captured(Exception):
@@ -151,7 +123,7 @@ def separate(timed: dict, timed_argv: list[str], reference_argv: list[str], seed
 
 def run(quick: bool, work: Path) -> dict:
     t = targets.inputs("field200", quick)
-    field = _field(t["plots"], t["seed"], work)
+    field = trial_field_path(t["plots"], t["seed"], work)
     cold = work / "field200-cold-cache"
     shutil.rmtree(cold, ignore_errors=True)
     common = list(t.get("common_args", ()))                  # both runs' (the quick run's small pack)

@@ -13,7 +13,6 @@ are not tried.
 """
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import subprocess
@@ -23,20 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from paper_repro import config
 
 from . import targets
-from .common import LoadMonitor, TreeMemory, fmt
+from .common import LoadMonitor, TreeMemory, fmt, trial_field_function
 
 GIB = 1024.0                      # MB per GiB
-
-
-def _trial_field():
-    spec = importlib.util.spec_from_file_location("make_trial_field", config.REPO_ROOT / "scripts" /
-                                                  "make_trial_field.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod.trial_field
 
 
 def centre_takeoff(collection: dict) -> None:
@@ -135,7 +125,7 @@ def run(quick: bool, work: Path) -> dict:
     from distributed import LocalCluster       # the optional [dask] extra: only this step needs it
 
     t = targets.inputs("scaling", quick)
-    trial_field = _trial_field()
+    trial_field = trial_field_function()
     rows, stopped = [], None
     for n in t["plots"]:
         if stopped:

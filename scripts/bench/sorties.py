@@ -11,51 +11,28 @@ on a field is its simulated energy over the better method's, minus one; the defa
 have none on every field."""
 from __future__ import annotations
 
-import importlib.util
-import json
-import os
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 from paper_repro import config
 from paper_repro.field.sorties import DEFAULT_SORTIES
 
 from . import targets
-from .common import fmt
-
-MAKE_TRIAL = config.REPO_ROOT / "scripts" / "make_trial_field.py"
-
+from .common import fmt, plan_json, trial_field_path
 
 def field_path(name: str, work: Path) -> Path:
-    """``data/fields/NAME.geojson``; ``trial_N`` not shipped is written to ``work`` by make_trial_field.py."""
+    """``data/fields/NAME.geojson``; a ``trial_N`` not shipped is written to ``work`` by make_trial_field.py."""
     shipped = config.FIELDS_DIR / f"{name}.geojson"
     if shipped.exists() or not name.startswith("trial_"):
         return shipped
-    spec = importlib.util.spec_from_file_location("make_trial_field", MAKE_TRIAL)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    path = work / f"{name}.geojson"
-    path.write_text(mod.render(mod.trial_field(int(name.split("_")[1]))), encoding="utf-8")
-    return path
+    return trial_field_path(int(name.split("_")[1]), 0, work)
 
 
 def plan_run(field: Path, method: str, args: list[str]) -> dict:
     """One ``paper-repro plan FIELD --sorties METHOD --json ARGS`` in a subprocess."""
-    exe = Path(sys.executable).with_name("paper-repro")
-    argv = [str(exe), "plan", str(field), "--sorties", method, "--json", *args]
-    load0 = os.getloadavg()
-    tic = time.perf_counter()
-    done = subprocess.run(argv, capture_output=True, text=True)
-    wall = time.perf_counter() - tic
-    if done.returncode != 0:
-        raise RuntimeError(f"plan --sorties {method} failed: {done.stderr.strip().splitlines()[-1:]}")
-    out = json.loads(done.stdout)
+    out, run = plan_json([str(field), "--sorties", method, *args])
     timing = out.get("timing") or {}
     sortie_wall = (timing["sortie split"] + timing["verification flights"]) if timing else None
-    return {"argv": argv[1:], "wall_s": wall, "load_before": list(load0), "load_after": list(os.getloadavg()),
-            "sorties": len(out["sorties"]), "battery_swaps": out["battery_swaps"], "energy_J": out["energy_J"],
+    return {**run, "sorties": len(out["sorties"]), "battery_swaps": out["battery_swaps"], "energy_J": out["energy_J"],
             "cost_J": out["cost_J"], "duration_s": out["duration_s"], "split_of": out["split_of"],
             "replans": out["replans"], "feasible_single_flight": out["feasible_single_flight"],
             "all_verified": all(s["verified"] for s in out["sorties"]),

@@ -177,7 +177,7 @@ def test_cache_rejects_bad_entries(tmp_path, garbage):
 
 def test_an_entry_copied_from_another_problem_is_not_trusted(tmp_path):
     cache = LegCache(tmp_path)
-    (key, problem), (other, other_problem) = _problem(1), _problem(2)
+    (key, _), (other, other_problem) = _problem(1), _problem(2)
     cache.put(other, other_problem, _entry(99.0))
     cache._path(key).parent.mkdir(parents=True, exist_ok=True)
     shutil.copy(cache._path(other), cache._path(key))
