@@ -199,6 +199,38 @@ def simulate_discharge(params: BatteryParams, t, power_W, soc0: float, i_filt0: 
                      cutoff_time=None if cut is None else float(t[cut]))
 
 
+def constant_power_end_state(p: BatteryParams, power_W: float, duration_s: float, steps: int, soc0: float,
+                    i_filt0: float) -> tuple[float, float, bool]:
+    """``simulate_discharge(p, np.linspace(0, duration_s, steps + 1), power_W, soc0, i_filt0)``'s last SoC and
+    filtered current, and whether it ran without a cut-off to a finite SoC, in float arithmetic operation for
+    operation (the same numbers to the last bit) without its arrays: the sortie estimate
+    (``field.sorties.estimate.discharge_pieces``) calls it some 10^5 times on a 200-plot field."""
+    power = float(power_W)
+    if not math.isfinite(power):
+        raise ValueError("power_W must be finite")
+    if not 0.0 < soc0 <= 1.0:
+        raise ValueError(f"soc0 must be in (0, 1], got {soc0!r}")
+    q, r, tau, cutoff = p.capacity_Ah, p.R, p.filter_s, p.cutoff_V
+    step = duration_s / steps                          # np.linspace: t_k = k * step + 0.0, t_n = duration_s
+    it, i_f = (1.0 - soc0) * q, float(i_filt0)
+    cut, t_prev = False, 0.0
+    for k in range(steps + 1):
+        s_k, f_k = 1.0 - it / q, i_f
+        c = _emf(p, it, i_f)
+        i = _current(c, r, power)
+        if math.isnan(i):                              # undeliverable: later samples are NaN
+            return (s_k, f_k, False) if k == steps else (math.nan, math.nan, False)
+        if c - r * i < cutoff:
+            cut = True
+        if k < steps:
+            t_next = duration_s if k + 1 == steps else (k + 1) * step + 0.0
+            dt = t_next - t_prev
+            t_prev = t_next
+            it += i * dt / SECONDS_PER_HOUR
+            i_f = i + (i_f - i) * math.exp(-dt / tau)
+    return s_k, f_k, not cut and math.isfinite(s_k)
+
+
 @dataclass(frozen=True)
 class Endurance:
     """What a constant power draws from the pack until the cut-off."""

@@ -129,33 +129,54 @@ def own_cpu_s() -> float:
                for f in ("ru_utime", "ru_stime"))
 
 
-class LoadMonitor:
+class _Sampling:
+    """A daemon thread calling :meth:`sample` every ``sample_s`` while a ``with`` block runs (between
+    :meth:`_start_sampling` and :meth:`_stop_sampling`)."""
+
+    def __init__(self, sample_s: float):
+        self.sample_s = sample_s
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def sample(self) -> object:
+        raise NotImplementedError
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.sample_s):
+            self.sample()
+
+    def _start_sampling(self) -> None:
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _stop_sampling(self) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+class LoadMonitor(_Sampling):
     """``with LoadMonitor() as m: ...``: the 1-minute load average before, after and at its highest while the
     block ran (sampled every ``LOAD_SAMPLE_S`` by a daemon thread), and the cores that other processes kept busy
     meanwhile (the machine's busy CPU time less this process tree's, over the wall time: the direct measure of
     competition, valid when the block's descendants have been reaped by its end), as :meth:`record`."""
 
     def __init__(self, sample_s: float = LOAD_SAMPLE_S):
-        self.sample_s = sample_s
+        super().__init__(sample_s)
         self.before = self.after = self.peak = None
         self.others_cores: float | None = None
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
 
-    def _run(self) -> None:
-        while not self._stop.wait(self.sample_s):
-            self.peak = max(self.peak, load_now())
+    def sample(self) -> float:
+        self.peak = max(self.peak, load_now())
+        return self.peak
 
     def __enter__(self) -> "LoadMonitor":
         self.before = self.peak = load_now()
         self._cpu0, self._own0, self._t0 = busy_cpu_s(), own_cpu_s(), time.perf_counter()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
+        self._start_sampling()
         return self
 
     def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
+        self._stop_sampling()
         self.after = load_now()
         self.peak = max(self.peak, self.after)
         cpu1, wall = busy_cpu_s(), time.perf_counter() - self._t0
@@ -185,7 +206,7 @@ def quieter(first: dict, second: dict) -> tuple[dict, dict]:
 
 # --- memory of a process tree ----------------------------------------------------------------------------------
 
-class TreeMemory:
+class TreeMemory(_Sampling):
     """``with TreeMemory(pid) as m: ...``: the peak, over samples every ``sample_s``, of the summed resident memory
     (RSS) of process ``pid`` (default: this one) and all its descendants (pool workers, solver processes, Dask
     nannies and workers, subprocesses), in MB, as ``m.peak_mb``; ``m.peak_processes``: how many processes there
@@ -195,12 +216,11 @@ class TreeMemory:
     def __init__(self, pid: int | None = None, sample_s: float = 0.2, extra=None):
         import psutil
 
+        super().__init__(sample_s)
         self._psutil = psutil
         self.root = psutil.Process(pid or os.getpid())
-        self.sample_s, self.extra = sample_s, extra
+        self.extra = extra
         self.peak_mb, self.peak_processes = 0.0, 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
 
     def sample(self) -> float:
         ps = self._psutil
@@ -225,16 +245,10 @@ class TreeMemory:
             self.peak_mb, self.peak_processes = mb, len(procs)
         return mb
 
-    def _run(self) -> None:
-        while not self._stop.wait(self.sample_s):
-            self.sample()
-
     def __enter__(self) -> "TreeMemory":
         self.sample()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
+        self._start_sampling()
         return self
 
     def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
+        self._stop_sampling()

@@ -1,4 +1,4 @@
-"""The battery estimate's inline constant-power discharge (``sorties.estimate._discharge``) gives the numbers of
+"""The battery estimate's constant-power discharge (``sorties.estimate.discharge_pieces``) gives the numbers of
 ``battery.simulate_discharge`` on the same time grid, to the last bit, over ordinary, near-cut-off and
 undeliverable pieces. Cheap: no flight, no solve."""
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from paper_repro import config
-from paper_repro.field.sorties.estimate import ESTIMATE_DT, _discharge
+from paper_repro.field.sorties.estimate import ESTIMATE_DT, discharge_pieces
 from paper_repro.pipeline.battery import load_battery, simulate_discharge
 
 PACK = load_battery(config.PARAMS_DIR / "phantom2_pack.yaml")
@@ -45,7 +45,7 @@ def test_inline_discharge_is_bitwise_simulate_discharge(seed):
                                                          for _ in range(rng.randint(1, 6)))]
         soc, filt = rng.uniform(0.05, 1.0), rng.choice([0.0, rng.uniform(0, 60)])
         dt = rng.choice([ESTIMATE_DT, 0.3, 2.0])
-        got, want = _discharge(PACK, pieces, soc, filt, dt), _reference(PACK, pieces, soc, filt, dt)
+        got, want = discharge_pieces(PACK, pieces, soc, filt, dt), _reference(PACK, pieces, soc, filt, dt)
         assert _same(got, want), (pieces, soc, filt, dt, got, want)
         outcomes.add(want[2] if math.isfinite(want[0]) else "nan")
     assert {True, False} <= outcomes          # both feasible and cut-off pieces were compared
@@ -53,4 +53,5 @@ def test_inline_discharge_is_bitwise_simulate_discharge(seed):
 
 def test_undeliverable_power_and_empty_pack():
     for pieces, soc in (([(1e7 * 5.0, 5.0)], 0.9), ([(400.0 * 600, 600.0)], 0.06), ([(400.0, 1.0)], 0.0001)):
-        assert _same(_discharge(PACK, pieces, soc, 0.0, ESTIMATE_DT), _reference(PACK, pieces, soc, 0.0, ESTIMATE_DT))
+        assert _same(discharge_pieces(PACK, pieces, soc, 0.0, ESTIMATE_DT),
+                     _reference(PACK, pieces, soc, 0.0, ESTIMATE_DT))

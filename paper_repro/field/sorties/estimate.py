@@ -17,7 +17,7 @@ import numpy as np
 from gekko_models.validation import InputError
 
 from paper_repro.field.sorties.types import FlightSpec
-from paper_repro.pipeline.battery import SECONDS_PER_HOUR, BatteryParams, _current, _emf
+from paper_repro.pipeline.battery import BatteryParams, constant_power_end_state
 from paper_repro.pipeline.map import MissionMap
 
 ESTIMATE_DT = 1.0            # s, step of the cheap discharge estimate (the current is held over each step)
@@ -94,15 +94,13 @@ def tour_legs(graph: nx.DiGraph, start: str, plots: Iterable[str], mission: Miss
                                descent=descent)
 
 
-def _discharge(battery: BatteryParams, pieces: Iterable[tuple[float, float]], soc: float, i_filt: float,
-               dt: float) -> tuple[float, float, bool]:
+def discharge_pieces(battery: BatteryParams, pieces: Iterable[tuple[float, float]], soc: float, i_filt: float,
+                     dt: float) -> tuple[float, float, bool]:
     """(SoC, filtered current, no cut-off) after flying ``pieces`` (energy J, duration s), each at its mean
     power, from (soc, i_filt); pieces of no duration are skipped.
 
-    Each piece is ``simulate_discharge`` at a constant power on ``np.linspace(0, duration, steps + 1)``, done here
-    in float arithmetic operation for operation (the same numbers to the last bit, ``tests/field/test_sorties``),
-    without the arrays and checks that made the call ~0.3 ms: the estimate runs it some 10^5 times on a 200-plot
-    field."""
+    Each piece is ``simulate_discharge`` at a constant power on ``np.linspace(0, duration, steps + 1)``, by
+    ``battery.constant_power_end_state`` (the same numbers to the last bit, ``tests/field/test_estimate_discharge``)."""
     ok = True
     for energy_J, duration_s in pieces:
         if duration_s <= 0.0:
@@ -110,38 +108,8 @@ def _discharge(battery: BatteryParams, pieces: Iterable[tuple[float, float]], so
         if not (ok and soc > 0.0):
             return math.nan, math.nan, False
         steps = max(1, math.ceil(duration_s / dt - 1e-9))
-        soc, i_filt, ok = _constant_power(battery, energy_J / duration_s, duration_s, steps, soc, i_filt)
+        soc, i_filt, ok = constant_power_end_state(battery, energy_J / duration_s, duration_s, steps, soc, i_filt)
     return soc, i_filt, ok
-
-
-def _constant_power(p: BatteryParams, power_W: float, duration_s: float, steps: int, soc0: float,
-                    i_filt0: float) -> tuple[float, float, bool]:
-    """``simulate_discharge(p, np.linspace(0, duration_s, steps + 1), power_W, soc0, i_filt0)``'s last SoC and
-    filtered current, and whether it ran without a cut-off to a finite SoC (as :func:`_discharge` read them)."""
-    power = float(power_W)
-    if not math.isfinite(power):
-        raise ValueError("power_W must be finite")
-    if not 0.0 < soc0 <= 1.0:
-        raise ValueError(f"soc0 must be in (0, 1], got {soc0!r}")
-    q, r, tau, cutoff = p.capacity_Ah, p.R, p.filter_s, p.cutoff_V
-    step = duration_s / steps                          # np.linspace: t_k = k * step + 0.0, t_n = duration_s
-    it, i_f = (1.0 - soc0) * q, float(i_filt0)
-    cut, t_prev = False, 0.0
-    for k in range(steps + 1):
-        s_k, f_k = 1.0 - it / q, i_f
-        c = _emf(p, it, i_f)
-        i = _current(c, r, power)
-        if math.isnan(i):                              # undeliverable: later samples are NaN
-            return (s_k, f_k, False) if k == steps else (math.nan, math.nan, False)
-        if c - r * i < cutoff:
-            cut = True
-        if k < steps:
-            t_next = duration_s if k + 1 == steps else (k + 1) * step + 0.0
-            dt = t_next - t_prev
-            t_prev = t_next
-            it += i * dt / SECONDS_PER_HOUR
-            i_f = i + (i_f - i) * math.exp(-dt / tau)
-    return s_k, f_k, not cut and math.isfinite(s_k)
 
 
 def estimate_end_soc(battery: BatteryParams, legs: TourLegs, soc_start: float, reserve: float,
@@ -156,16 +124,18 @@ def estimate_end_soc(battery: BatteryParams, legs: TourLegs, soc_start: float, r
         return (float(pair[0]), float(pair[1])) if k is None else (float(pair[0][k]), float(pair[1][k]))
 
     for i in range(n):
-        soc, filt, ok = _discharge(battery, (piece(legs.takeoff), piece(legs.from_start, i)), soc_start, 0.0, dt)
+        soc, filt, ok = discharge_pieces(battery, (piece(legs.takeoff), piece(legs.from_start, i)), soc_start,
+                                         0.0, dt)
         for j in range(i + 1, n + 1):
-            soc, filt, ok_hold = _discharge(battery, (piece(legs.hold),), soc, filt, dt) if ok else (soc, filt, ok)
+            soc, filt, ok_hold = (discharge_pieces(battery, (piece(legs.hold),), soc, filt, dt) if ok
+                                  else (soc, filt, ok))
             if not (ok_hold and soc >= reserve):
                 break
             end = ([] if legs.rtl_climb is None else [piece(legs.rtl_climb, j - 1)]) + [
                 piece(legs.to_start, j - 1), piece(legs.descent)]
-            s_end, _, ok_back = _discharge(battery, end, soc, filt, dt)
+            s_end, _, ok_back = discharge_pieces(battery, end, soc, filt, dt)
             if ok_back:
                 est[i, j] = s_end
             if j < n:
-                soc, filt, ok = _discharge(battery, (piece(legs.between, j - 1),), soc, filt, dt)
+                soc, filt, ok = discharge_pieces(battery, (piece(legs.between, j - 1),), soc, filt, dt)
     return est

@@ -16,8 +16,7 @@ from gekko_models.validation import InputError
 from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS, candidate_legs
 from paper_repro.field.sorties.estimate import estimate_end_soc, tour_legs
 from paper_repro.field.sorties.types import FieldPlan, FlightSpec, Sortie, SortiePlan, check_soc
-from paper_repro.field.sorties.verify import (SURE_INFEASIBLE_FACTOR, SortieFlights, check_reachable,
-                                             single_flight_bound, unreachable)
+from paper_repro.field.sorties.verify import SortieFlights, check_reachable, single_flight_bound, unreachable
 from paper_repro.field.sorties.vrp import DEFAULT_SORTIES, VrpNoRoutes, check_sorties, plan_sorties_vrp
 from paper_repro.pipeline.costs import LegCostEngine
 from paper_repro.pipeline.map import MissionMap
@@ -35,7 +34,7 @@ def check_tour_time_limit(n: int) -> float:
 
 def surely_several_sorties(graph: nx.DiGraph, mission: MissionMap, spec: FlightSpec, soc0: float) -> bool:
     """True when no closed tour of the map's plots can be flown on the first pack, by the bound of
-    ``verify.single_flight_bound`` (its least tour energy over :data:`SURE_INFEASIBLE_FACTOR` times what the pack
+    ``verify.single_flight_bound`` (its least tour energy over ``verify.SURE_INFEASIBLE_FACTOR`` times what the pack
     can deliver)."""
     bound = single_flight_bound(graph, mission.start.id, mission.plot_ids, spec, soc0)
     return bound is not None and bound.infeasible

@@ -27,10 +27,10 @@ Budgets. The battery's limit is on SoC (the reserve) and voltage, not on energy;
 SoC s0 is the energy a constant-power discharge at the field's mean arc power delivers before the SoC reaches
 ``reserve + margin`` (:func:`energy_budget`). Each solution is then checked route by route:
 
-1. *Estimate* (the split's, ``estimate._discharge`` over the same pieces in flight order): a route whose estimated
-   end SoC is below ``reserve + margin`` lowers its pack's budget to the energy that, at the SoC per joule the
-   route showed, would have ended on the limit; the VRP is re-solved (from the last solution when it routes the
-   same plots).
+1. *Estimate* (the split's, ``estimate.discharge_pieces`` over the same pieces in flight order): a route whose
+   estimated end SoC is below ``reserve + margin`` lowers its pack's budget to the energy that, at the SoC per
+   joule the route showed, would have ended on the limit; the VRP is re-solved (from the last solution when it
+   routes the same plots).
 2. *Verification*: every route is flown by the full simulation (``FlightSpec.fly``); a route that fails raises the
    margin to the error seen (estimated minus simulated end SoC), as the split does, and lowers its pack's budget
    below its energy, and the plan is re-made. Reported sorties are always verified.
@@ -52,7 +52,7 @@ import numpy as np
 
 from gekko_models.validation import InputError
 
-from paper_repro.field.sorties.estimate import ESTIMATE_DT, TourLegs, _discharge, tour_legs
+from paper_repro.field.sorties.estimate import ESTIMATE_DT, TourLegs, discharge_pieces, tour_legs
 from paper_repro.field.sorties.types import FlightSpec, Sortie, SortiePlan, check_soc
 from paper_repro.field.sorties.verify import single_flight_bound, unreachable
 from paper_repro.pipeline.battery import BatteryParams, simulate_discharge
@@ -184,7 +184,7 @@ def route_end_soc(battery: BatteryParams, arcs: SortieArcs, route: Sequence[int]
                   dt: float = ESTIMATE_DT) -> float:
     """The split's cheap estimate (``estimate.estimate_end_soc``) of the SoC a sortie over plots[route] ends at
     from ``soc0``: -inf where the voltage reaches the cut-off or the pack cannot deliver the power."""
-    soc, _, ok = _discharge(battery, arcs.route_pieces(route), soc0, 0.0, dt)
+    soc, _, ok = discharge_pieces(battery, arcs.route_pieces(route), soc0, 0.0, dt)
     return soc if ok and math.isfinite(soc) else -math.inf
 
 
