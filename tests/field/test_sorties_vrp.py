@@ -173,6 +173,26 @@ def test_missing_legs_are_never_flown(spec):
         assert all(g.has_edge(a, b) for a, b in zip(s.order[:-1], s.order[1:])), s.order
 
 
+@pytest.mark.parametrize("exact_max", [16, 3])      # Held-Karp; HGS-CVRP by iterations (exact limit lowered)
+def test_reorder_routes_gives_each_route_its_cheapest_order(monkeypatch, spec, exact_max):
+    """PyVRP's moves do not reverse a segment within a route; ``reorder_routes`` gives each route the cheapest
+    order of its plots (brute force over all orders of 7 plots, westward legs dearer), and an order already the
+    cheapest stays as it is."""
+    from paper_repro.field.sorties import vrp
+    monkeypatch.setattr(vrp, "AUTO_EXACT_MAX", exact_max)
+    m = _field(7, seed=5)
+    g = _graph(m, spec, HEADWIND)
+    arcs = sortie_arcs(g, m, spec, m.plot_ids)
+    routes = [(6, 0, 5, 1, 4, 2, 3), (2, 0, 1)]
+    out = vrp.reorder_routes(arcs, routes)
+    assert arcs.route_sum(out[0]) < arcs.route_sum(routes[0])                     # the premise: scrambled
+    for given, got in zip(routes, out):
+        assert sorted(got) == sorted(given)
+        best = min(arcs.route_sum(order) for order in itertools.permutations(given))
+        assert arcs.route_sum(got) == pytest.approx(best, rel=1e-12)
+        assert vrp.reorder_routes(arcs, [got]) == [got]
+
+
 def test_a_plot_beyond_the_budget_is_flown_alone(monkeypatch, spec):
     """With the budget cut to 60 %, the plots whose sortie alone exceeds it (but which the estimate accepts) are
     flown alone, on fresh packs; the others are routed."""

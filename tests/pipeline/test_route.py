@@ -111,6 +111,22 @@ def test_ortools_near_optimum():
         assert exact.cost_J <= r.cost_J <= 1.01 * exact.cost_J
 
 
+def test_hgs_by_iterations_is_exact_on_small_routes_and_repeatable():
+    """``hgs_order(iterations=...)`` (the sorties' route orders): no time limit, the same tour on every run, and
+    on 12-plot tours and paths, a sparse one among them, Held-Karp's optimum."""
+    from paper_repro.pipeline.route.hgs import hgs_order
+    from paper_repro.pipeline.route.problem import index_problem
+    rng = np.random.default_rng(21)
+    for closed, keep in ((True, 1.0), (False, 1.0), (True, 0.7)):
+        mission, table = random_instance(rng, 12, closed=closed, keep=keep)
+        graph = build_graph(mission, table)
+        prob = index_problem(graph, closed)
+        first = hgs_order(prob, iterations=500)
+        assert hgs_order(prob, iterations=500) == first
+        order = prob.order(first)
+        assert route_cost(graph, order) == pytest.approx(solve_graph(graph, "held-karp", closed).cost_J, rel=1e-12)
+
+
 def test_auto_picks_exact_then_the_heuristic():
     rng = np.random.default_rng(3)
     mission, table = random_instance(rng, 5)

@@ -36,8 +36,10 @@ SoC s0 is the energy a constant-power discharge at the field's mean arc power de
    below its energy, and the plan is re-made. Reported sorties are always verified.
 
 A plot whose sortie alone exceeds the budget is flown alone (:func:`vrp_sorties`). The search is PyVRP's iterated
-local search with a fixed seed and a fixed number of iterations (``ITERATIONS_PER_PLOT``), so the sorties do not
-depend on the machine's load; ``--time-limit`` makes it a wall-time limit instead.
+local search with a fixed seed and a fixed number of iterations (``ITERATIONS_PER_PLOT``), refined in rounds that
+re-order every route with the route stage's solvers (:func:`reorder_routes`: PyVRP does not reverse segments
+within a route) and search on from there, so the sorties do not depend on the machine's load; ``--time-limit``
+makes it a wall-time limit instead.
 """
 from __future__ import annotations
 
@@ -57,7 +59,10 @@ from paper_repro.field.sorties.types import FlightSpec, Sortie, SortiePlan, chec
 from paper_repro.field.sorties.verify import single_flight_bound, unreachable
 from paper_repro.pipeline.battery import BatteryParams, simulate_discharge
 from paper_repro.pipeline.map import MissionMap
-from paper_repro.pipeline.route import Route, default_time_limit
+from paper_repro.pipeline.route import AUTO_EXACT_MAX, Route, default_time_limit
+from paper_repro.pipeline.route.held_karp import held_karp_order
+from paper_repro.pipeline.route.hgs import hgs_order
+from paper_repro.pipeline.route.problem import snapped_problem
 from paper_repro.pipeline.simulation import MissionResult
 from paper_repro.timing import stage
 
@@ -66,15 +71,19 @@ DEFAULT_SORTIES = "vrp"             # less energy and fewer swaps than the split
 ENERGY_UNIT_J = 1e-3                # the VRP's integer energy unit (mJ): rounding moves a route by < 1 J at 1000 arcs
 VRP_SEED = 0                        # fixed: the same search on the same problem
 # The search's default budget is a number of iterations, so that the same problem gives the same sorties whatever
-# the machine's load (the notebook and the command must agree): 25 per plot, 5000 at 200 plots, about 6 to 13 s
-# on this 2-core machine; the rice trial's 60 plots converge in under 20 (the same 414.9 kJ at 2 and 20 s, seeds
-# 0 and 1). The 200-plot trial is far from converged at 25 per plot (estimate only, no verification): seeds 0-4
-# spanned 1.0 % (surrogate leg costs) and 1.5 % (exact) of the sorties' cost, 0.8-2.7 % above the best found
-# (788.5 kJ); 50 per plot spanned 0.5 % and 0.4 % (seeds 0-2), 100 per plot 0.5 % and 1.0 %, and at equal
-# iterations one long search beat the best of several short ones. 50 per plot made the cold 200-plot plan 50-72 s
-# at a load of 4 (the 60 s target), and the verification's re-solves then met the wall-time cap, so 25 it stays.
+# the machine's load (the notebook and the command must agree): ITERATIONS_PER_PLOT, then up to REFINE_ROUNDS
+# rounds of re-ordering every route (``reorder_routes``) and REFINE_ITERATIONS_PER_PLOT more from there, each with
+# the next seed, until a round finds nothing better. PyVRP's moves (relocate, swap, 2-opt* between routes) do not
+# reverse a segment within a route, and the re-ordering finds what that misses. On the 200-plot trial (estimate
+# only, scripts/bench field200's inputs, seeds 0-4, 2 cores) PyVRP alone at 25 per plot (6-8 s) spanned 1.0 %
+# (surrogate leg costs) and 0.6 % (exact), 0.5-1.5 % above the best found (788.52 kJ, also at 100 per plot and at
+# 25 per plot refined); re-ordered and refined (13-17 s) they spanned 0.28 % and 0.22 %, at most 0.37 % above it;
+# 15 per plot refined in rounds of 5 spanned 1.5 % (too short a first search).
 # A wall-time cap of CAP_FACTOR times default_time_limit(n) only stops a search on a starved machine.
 ITERATIONS_PER_PLOT = 25
+REFINE_ITERATIONS_PER_PLOT = 6
+REFINE_ROUNDS = 4
+ORDER_ITERATIONS = 500              # HGS-CVRP on one route's order: iterations without improvement (0.1 s at 35 plots)
 CAP_FACTOR = 4.0
 MAX_ROUNDS = 50                     # budget and verification rounds; each lowers a budget or raises the margin
 SHRINK_SLACK = 1e-3                 # a lowered budget is this fraction below the energy that would end on the limit
@@ -205,6 +214,32 @@ def energy_budget(battery: BatteryParams, power_W: float, soc0: float, floor_soc
     return float(power_W * t[max(end - 1, 0)])
 
 
+def reorder_routes(arcs: SortieArcs, routes: Sequence[Sequence[int]],
+                   known: dict[frozenset, tuple[int, ...]] | None = None) -> list[tuple[int, ...]]:
+    """Each route (plot indices of ``arcs``) re-ordered as the route stage orders a tour: the closed tour from S
+    over its plots on the VRP's arcs, Held-Karp up to ``AUTO_EXACT_MAX`` plots, else HGS-CVRP for
+    ``ORDER_ITERATIONS`` iterations without improvement. A route keeps its order unless the new one is cheaper
+    (over allowed legs only), so no route's energy rises. ``known``: orders already found, by plot set (updated)."""
+    known = {} if known is None else known
+    out = []
+    for route in routes:
+        route = tuple(route)
+        key = frozenset(route)
+        if len(route) > 1 and key not in known:
+            nodes, e = [k + 1 for k in route], arcs.energy_J
+            prob = snapped_problem(arcs.start, tuple(arcs.plots[k] for k in route), e[0, nodes],
+                                   np.where(np.eye(len(nodes), dtype=bool), math.inf, e[np.ix_(nodes, nodes)]),
+                                   e[nodes, 0], True)
+            try:
+                seq = held_karp_order(prob) if prob.n <= AUTO_EXACT_MAX else hgs_order(prob, iterations=ORDER_ITERATIONS)
+                known[key] = tuple(route[k] for k in seq)
+            except InputError:           # HGS ended on a missing leg: the route's own order is the one known
+                known[key] = route
+        best = known.get(key, route)
+        out.append(best if arcs.route_sum(best) < arcs.route_sum(route) else route)
+    return out
+
+
 @dataclass(frozen=True)
 class VrpSolution:
     """Routes (plot indices of ``SortieArcs``, flight order) and the pack each is flown on (True: the initial)."""
@@ -218,9 +253,11 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
                      time_limit_s: float | None = None, initial_solution=None, seed: int = VRP_SEED) -> VrpSolution:
     """PyVRP on the sortie VRP (module docstring): fresh packs of ``budget_fresh_J`` each, and, unless
     ``budget_initial_J`` is None, one pack of ``budget_initial_J`` (the initial pack; flown first if used).
-    ``time_limit_s``: wall seconds of the search; None: ``ITERATIONS_PER_PLOT`` iterations per plot (the same
-    sorties on any machine; capped at ``CAP_FACTOR * default_time_limit(n)`` wall seconds); ``seed``: the search's
-    random stream."""
+    ``time_limit_s``: wall seconds of the first search (each refining one gets its share of that, as by
+    iterations); None: ``ITERATIONS_PER_PLOT`` iterations per plot, then the refining rounds of
+    ``REFINE_ITERATIONS_PER_PLOT`` (the same sorties on any machine; each search capped at ``CAP_FACTOR *
+    default_time_limit(n)`` wall seconds, pro rata); ``seed``: the first search's random stream (round k's is
+    ``seed + k + 1``). Every route is re-ordered at the end (:func:`reorder_routes`)."""
     import pyvrp
     from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
@@ -245,17 +282,37 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
     if n == 1:
         sol = pyvrp.Solution(data, [pyvrp.Route(data, [0], len(types) - 1)])
     else:
+        known: dict[frozenset, tuple[int, ...]] = {}
+
+        def search(init, per_plot: int, run_seed: int):
+            share = per_plot / ITERATIONS_PER_PLOT            # of the first search's budget
+            if time_limit_s is not None:
+                stop = MaxRuntime(time_limit_s * share)
+            else:
+                stop = MultipleCriteria([MaxIterations(per_plot * n),
+                                         MaxRuntime(CAP_FACTOR * default_time_limit(n) * share)])
+            return pyvrp.solve(data, stop=stop, seed=run_seed, collect_stats=False, display=False,
+                               initial_solution=init).best
+
+        def reordered(sol):
+            kinds = [r.vehicle_type() for r in sol.routes()]
+            orders = reorder_routes(arcs, [_visits(r) for r in sol.routes()], known)
+            return pyvrp.Solution(data, [pyvrp.Route(data, list(v), t) for v, t in zip(orders, kinds)])
+
+        def objective(sol) -> tuple[bool, int]:
+            return not sol.is_feasible(), sol.distance() + sol.fixed_vehicle_cost()
+
         init = None
         if initial_solution is not None:   # the previous round's routes, on this round's data
             init = pyvrp.Solution(data, [pyvrp.Route(data, _visits(r), r.vehicle_type())
                                          for r in initial_solution.routes()])
-        if time_limit_s is not None:
-            stop = MaxRuntime(time_limit_s)
-        else:
-            stop = MultipleCriteria([MaxIterations(ITERATIONS_PER_PLOT * n),
-                                     MaxRuntime(CAP_FACTOR * default_time_limit(n))])
-        sol = pyvrp.solve(data, stop=stop, seed=seed, collect_stats=False, display=False,
-                          initial_solution=init).best
+        sol = search(init, ITERATIONS_PER_PLOT, seed)
+        for k in range(REFINE_ROUNDS):    # re-order, search on from there; until a round finds nothing better
+            better = search(reordered(sol), REFINE_ITERATIONS_PER_PLOT, seed + k + 1)
+            if objective(better) >= objective(sol):
+                break
+            sol = better
+        sol = reordered(sol)
     routes, initial = [], []
     for r in sol.routes():
         routes.append(_visits(r))

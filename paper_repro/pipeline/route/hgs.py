@@ -23,19 +23,27 @@ HGS_SEED = 0               # fixed: the same search on the same problem
 HGS_MAX_COST = 1e4
 
 
-def hgs_order(prob: Problem, time_limit_s: float | None = None) -> tuple[int, ...]:
+def hgs_order(prob: Problem, time_limit_s: float | None = None, iterations: int | None = None) -> tuple[int, ...]:
     """HGS-CVRP on one vehicle with unlimited capacity: the closed tour of :func:`~.problem.integer_costs` (node
-    0 the start). ``time_limit_s`` None: :func:`default_time_limit`; CPU seconds (module docstring)."""
+    0 the start). ``time_limit_s`` None: :func:`default_time_limit`; CPU seconds (module docstring).
+    ``iterations``: instead of a time limit, stop after that many iterations without improvement: a search that
+    does not depend on the machine at all, but has no bound on its time (HGS-CVRP restarts until a time limit
+    when it has one), for small problems such as one sortie's order (``field.sorties.vrp``)."""
     import hygese
 
-    if time_limit_s is None:
-        time_limit_s = default_time_limit(prob.n)
+    if iterations is not None:
+        params = hygese.AlgorithmParameters(timeLimit=0.0, nbIter=int(iterations), seed=HGS_SEED)
+        who = f"HGS-CVRP in {iterations} iterations"
+    else:
+        if time_limit_s is None:
+            time_limit_s = default_time_limit(prob.n)
+        params = hygese.AlgorithmParameters(timeLimit=float(time_limit_s), seed=HGS_SEED)
+        who = f"HGS-CVRP in {time_limit_s:g} s"
     costs = integer_costs(prob)
     top = int(costs.matrix.max())
     if prob.n == 1 or top == 0:      # one route, or all free: HGS-CVRP would hang on one client, refuse zeros
         return costs.plot_order(prob, range(1, prob.n + 1), "HGS-CVRP")
     matrix = costs.matrix * (HGS_MAX_COST / top)
-    params = hygese.AlgorithmParameters(timeLimit=float(time_limit_s), seed=HGS_SEED)
     result = hygese.Solver(parameters=params, verbose=False).solve_tsp({"distance_matrix": matrix}, rounding=False)
     nodes = result.routes[0] if len(result.routes) == 1 else []
-    return costs.plot_order(prob, nodes, f"HGS-CVRP in {time_limit_s:g} s")
+    return costs.plot_order(prob, nodes, who)

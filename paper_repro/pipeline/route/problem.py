@@ -51,6 +51,13 @@ def index_problem(graph: nx.DiGraph, closed: bool) -> Problem:
     from_start = np.array([cost(start, p) for p in plots])
     between = np.array([[cost(a, b) for b in plots] for a in plots])
     to_start = np.array([cost(p, start) for p in plots]) if closed else np.zeros(n)
+    return snapped_problem(start, plots, from_start, between, to_start, closed)
+
+
+def snapped_problem(start: str, plots: tuple[str, ...], from_start: np.ndarray, between: np.ndarray,
+                    to_start: np.ndarray, closed: bool) -> Problem:
+    """The :class:`Problem` of these leg costs (inf: no leg; ``to_start`` zeros for an open path), snapped to
+    the grid of the module docstring; InputError if plainly no route exists."""
     finite = np.concatenate([from_start, between.ravel(), to_start])
     top = float(finite[np.isfinite(finite)].max(initial=0.0))
     quantum = math.ldexp(1.0, math.frexp(top)[1] - _COST_BITS) if top > 0 else 1.0
@@ -58,7 +65,7 @@ def index_problem(graph: nx.DiGraph, closed: bool) -> Problem:
     def snap(c: np.ndarray) -> np.ndarray:   # exact: scaling by a power of two, then rounding to an integer
         return np.round(c / quantum) * quantum
 
-    prob = Problem(start=start, plots=plots, from_start=snap(from_start), between=snap(between),
+    prob = Problem(start=start, plots=tuple(plots), from_start=snap(from_start), between=snap(between),
                    to_start=snap(to_start), closed=closed)
     _check_reachable(prob)
     return prob
