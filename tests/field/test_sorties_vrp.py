@@ -21,7 +21,7 @@ from paper_repro import config
 from paper_repro.field.sorties import (FlightSpec, check_sorties, estimate_end_soc, plan_sorties, plan_sorties_vrp,
                                       tour_legs, vrp_sorties)
 from paper_repro.field.sorties.verify import single_flight_bound
-from paper_repro.field.sorties.vrp import ENERGY_UNIT_J, energy_budget, route_end_soc, sortie_arcs
+from paper_repro.field.sorties.vrp import ENERGY_UNIT_J, energy_budget, pilot_sortie, route_end_soc, sortie_arcs
 from paper_repro.pipeline.battery import load_battery
 from paper_repro.pipeline.map import map_from_dict
 from paper_repro.pipeline.route import solve_graph
@@ -237,6 +237,27 @@ def test_vrp_plan_is_verified_by_simulation(spec, field6):
     assert plan.initial_battery_used == initial[0] and plan.sorties[0].start_soc == (0.8 if initial[0] else 1.0)
     assert plan.battery_swaps == len(plan.sorties) - (1 if initial[0] else 0)
     assert plan.to_dict()["split_of"] == "vrp"
+
+
+def test_the_pilot_sortie_fills_one_pack_and_starts_the_margin(spec, field6):
+    """The pilot goes to the nearest plot not yet visited for as long as one fresh pack's estimate stays above the
+    reserve, and its estimate error, flown by the full simulation, is the margin the search starts from."""
+    m, g, _ = field6
+    arcs = sortie_arcs(g, m, spec, m.plot_ids)
+    route = pilot_sortie(spec.battery, spec.reserve, arcs)
+    assert 0 < len(route) < arcs.n and len(set(route)) == len(route)            # the premise: a part of the field
+    assert route_end_soc(spec.battery, arcs, route, 1.0) >= spec.reserve
+    here, visited = 0, []
+    for k in route:
+        assert arcs.energy_J[here, k + 1] == min(arcs.energy_J[here, j + 1] for j in range(arcs.n) if j not in visited)
+        here, visited = k + 1, [*visited, k]
+    nearest = min((j for j in range(arcs.n) if j not in route), key=lambda j: arcs.energy_J[here, j + 1])
+    assert route_end_soc(spec.battery, arcs, (*route, nearest), 1.0) < spec.reserve
+    flown = spec.fly(m, tuple(m.plot_ids[k] for k in route), 1.0)
+    _, _, stats = vrp_sorties(m, g, spec)
+    error = route_end_soc(spec.battery, arcs, route, 1.0) - flown.final_soc
+    assert stats.pilot_margin == pytest.approx(max(0.0, error), abs=1e-12) and stats.margin >= stats.pilot_margin
+    assert vrp_sorties(m, g, spec, pilot=False)[2].pilot_margin == 0.0
 
 
 def test_rejected_routes_are_replanned(monkeypatch, spec, field6):

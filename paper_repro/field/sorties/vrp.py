@@ -25,7 +25,10 @@ energies, fewer swaps win (the split's order: energy, then swaps).
 
 Budgets. The battery's limit is on SoC (the reserve) and voltage, not on energy; the budget of a pack starting at
 SoC s0 is the energy a constant-power discharge at the field's mean arc power delivers before the SoC reaches
-``reserve + margin`` (:func:`energy_budget`). Each solution is then checked route by route:
+``reserve + margin`` (:func:`energy_budget`). The margin starts at the estimate's error on a pilot sortie of one
+whole pack, flown by the full simulation before the first search (:func:`pilot_sortie`); without it, the first
+verification raised it (on the 200-plot trial, by 0.43 % SoC) and a second search was needed. Each solution is
+then checked route by route:
 
 1. *Estimate* (the split's, ``estimate.discharge_pieces`` over the same pieces in flight order): a route whose
    estimated end SoC is below ``reserve + margin`` lowers its pack's budget to the energy that, at the SoC per
@@ -73,16 +76,24 @@ VRP_SEED = 0                        # fixed: the same search on the same problem
 # The search's default budget is a number of iterations, so that the same problem gives the same sorties whatever
 # the machine's load (the notebook and the command must agree): ITERATIONS_PER_PLOT, then up to REFINE_ROUNDS
 # rounds of re-ordering every route (``reorder_routes``) and REFINE_ITERATIONS_PER_PLOT more from there, each with
-# the next seed, until a round finds nothing better. PyVRP's moves (relocate, swap, 2-opt* between routes) do not
-# reverse a segment within a route, and the re-ordering finds what that misses. On the 200-plot trial (estimate
-# only, scripts/bench field200's inputs, seeds 0-4, 2 cores) PyVRP alone at 25 per plot (6-8 s) spanned 1.0 %
-# (surrogate leg costs) and 0.6 % (exact), 0.5-1.5 % above the best found (788.52 kJ, also at 100 per plot and at
-# 25 per plot refined); re-ordered and refined (13-17 s) they spanned 0.28 % and 0.22 %, at most 0.37 % above it;
-# 15 per plot refined in rounds of 5 spanned 1.5 % (too short a first search).
+# the next seed, until a round finds nothing better; all of it from STARTS seeds, the best kept. PyVRP's moves
+# (relocate, swap, 2-opt* between routes) do not reverse a segment within a route, and the re-ordering finds what
+# that misses. Measured on the 200-plot trial (scripts/bench field200's inputs, estimate only, seeds 0-4; 788.52 kJ
+# is the best any search found, also PyVRP alone at 100 per plot):
+# - PyVRP alone, 25 per plot (6-8 s): seeds spanned 1.0 % (surrogate leg costs) and 0.6 % (exact);
+# - re-ordered and refined (13-17 s): 0.28 % and 0.22 %; 15 per plot refined in rounds of 5: 1.5 %;
+# - with the pilot's margin (the budget 0.3 % lower), refining alone fell into 7 routes or other clusters up to
+#   1.8 % above the best; at most MAX_PERTURBATIONS = 10 random moves (PyVRP's default 25; 5 was worse) halved the
+#   time of an iteration and mostly avoided that, but single starts still ended up to 1.5 % above the best (10
+#   seeds), so two starts are made: the whole plan (pilot, verification) over seeds 0-4 then spanned 0.16 %
+#   (surrogate) and 0.31 % (exact), 13-18 s of search each.
 # A wall-time cap of CAP_FACTOR times default_time_limit(n) only stops a search on a starved machine.
 ITERATIONS_PER_PLOT = 25
 REFINE_ITERATIONS_PER_PLOT = 6
 REFINE_ROUNDS = 4
+STARTS = 2                          # independent searches (seeds VRP_SEED + k SEED_STRIDE), the best kept
+SEED_STRIDE = 1000
+MAX_PERTURBATIONS = 10              # PyVRP's random moves between local searches (its default 25)
 ORDER_ITERATIONS = 500              # HGS-CVRP on one route's order: iterations without improvement (0.1 s at 35 plots)
 CAP_FACTOR = 4.0
 MAX_ROUNDS = 50                     # budget and verification rounds; each lowers a budget or raises the margin
@@ -231,13 +242,31 @@ def reorder_routes(arcs: SortieArcs, routes: Sequence[Sequence[int]],
                                    np.where(np.eye(len(nodes), dtype=bool), math.inf, e[np.ix_(nodes, nodes)]),
                                    e[nodes, 0], True)
             try:
-                seq = held_karp_order(prob) if prob.n <= AUTO_EXACT_MAX else hgs_order(prob, iterations=ORDER_ITERATIONS)
+                seq = (held_karp_order(prob) if prob.n <= AUTO_EXACT_MAX
+                       else hgs_order(prob, iterations=ORDER_ITERATIONS))
                 known[key] = tuple(route[k] for k in seq)
             except InputError:           # HGS ended on a missing leg: the route's own order is the one known
                 known[key] = route
         best = known.get(key, route)
         out.append(best if arcs.route_sum(best) < arcs.route_sum(route) else route)
     return out
+
+
+def pilot_sortie(battery: BatteryParams, reserve: float, arcs: SortieArcs) -> tuple[int, ...]:
+    """A sortie that uses a whole fresh pack, as the VRP's will: from S to the nearest plot (cheapest allowed arc)
+    not yet visited, for as long as the estimate ends at or above ``reserve``; () if not even one plot. Flown by the
+    full simulation before the search, it shows the estimate's error (:func:`vrp_sorties`). Its order depends on
+    the arcs alone, not on a search, so neither does the margin it sets."""
+    route: tuple[int, ...] = ()
+    here, left = 0, np.ones(arcs.n + 1, dtype=bool)
+    left[0] = False
+    while left.any():
+        cost = np.where(left & np.isfinite(arcs.energy_J[here]), arcs.energy_J[here], math.inf)
+        nxt = int(np.argmin(cost))
+        if not math.isfinite(cost[nxt]) or route_end_soc(battery, arcs, (*route, nxt - 1), 1.0) < reserve:
+            break
+        route, here, left[nxt] = (*route, nxt - 1), nxt, False
+    return route
 
 
 @dataclass(frozen=True)
@@ -283,6 +312,7 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
         sol = pyvrp.Solution(data, [pyvrp.Route(data, [0], len(types) - 1)])
     else:
         known: dict[frozenset, tuple[int, ...]] = {}
+        params = pyvrp.SolveParams(perturbation=pyvrp.search.PerturbationParams(1, MAX_PERTURBATIONS))
 
         def search(init, per_plot: int, run_seed: int):
             share = per_plot / ITERATIONS_PER_PLOT            # of the first search's budget
@@ -291,7 +321,7 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
             else:
                 stop = MultipleCriteria([MaxIterations(per_plot * n),
                                          MaxRuntime(CAP_FACTOR * default_time_limit(n) * share)])
-            return pyvrp.solve(data, stop=stop, seed=run_seed, collect_stats=False, display=False,
+            return pyvrp.solve(data, stop=stop, seed=run_seed, collect_stats=False, display=False, params=params,
                                initial_solution=init).best
 
         def reordered(sol):
@@ -306,13 +336,18 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
         if initial_solution is not None:   # the previous round's routes, on this round's data
             init = pyvrp.Solution(data, [pyvrp.Route(data, _visits(r), r.vehicle_type())
                                          for r in initial_solution.routes()])
-        sol = search(init, ITERATIONS_PER_PLOT, seed)
-        for k in range(REFINE_ROUNDS):    # re-order, search on from there; until a round finds nothing better
-            better = search(reordered(sol), REFINE_ITERATIONS_PER_PLOT, seed + k + 1)
-            if objective(better) >= objective(sol):
-                break
-            sol = better
-        sol = reordered(sol)
+        sol = None
+        for start in range(STARTS):       # independent searches, the best kept (the first of equals)
+            first = seed + start * SEED_STRIDE
+            found = search(init, ITERATIONS_PER_PLOT, first)
+            for k in range(REFINE_ROUNDS):   # re-order, search on from there; until a round finds nothing better
+                better = search(reordered(found), REFINE_ITERATIONS_PER_PLOT, first + k + 1)
+                if objective(better) >= objective(found):
+                    break
+                found = better
+            found = reordered(found)
+            if sol is None or objective(found) < objective(sol):
+                sol = found
     routes, initial = [], []
     for r in sol.routes():
         routes.append(_visits(r))
@@ -349,7 +384,7 @@ class _Flights:
 @dataclass(frozen=True)
 class VrpStats:
     """How the VRP plan was found: solves, rounds that lowered a budget or raised the margin, the final budgets
-    and margin, and the wall seconds in the search."""
+    and margin, the wall seconds in the search, and the pilot sortie's margin."""
     solves: int
     budget_rounds: int
     replans: int
@@ -357,18 +392,22 @@ class VrpStats:
     budget_initial_J: float | None
     margin: float
     search_wall_s: float
+    pilot_margin: float = 0.0        # the margin the pilot sortie set before the first search (0: none flown)
 
 
 def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: float = 1.0, *,
                 plots: Sequence[str] | None = None, time_limit_s: float | None = None,
-                flights: _Flights | None = None, simulate: bool = True,
-                seed: int = VRP_SEED) -> tuple[tuple[Sortie, ...], bool, VrpStats]:
+                flights: _Flights | None = None, simulate: bool = True, seed: int = VRP_SEED,
+                pilot: bool = True) -> tuple[tuple[Sortie, ...], bool, VrpStats]:
     """Verified sorties over ``plots`` (default the map's plots) from the VRP (module docstring): (sorties in
     flight order, whether the initial pack flies the first, stats). ``time_limit_s``: each PyVRP search's wall
     seconds (None: the iteration budget of :func:`solve_sortie_vrp`). ``simulate=False`` trusts the estimate
     instead (step 2 skipped; sorties reported unverified with NaN simulated energy and voltage), as
     ``split.plan_sorties`` does. ``seed``: the PyVRP search's (:func:`solve_sortie_vrp`); the plots are the VRP's
-    nodes in the order given, which the search's path also depends on.
+    nodes in the order given, which the search's path also depends on. ``pilot`` (with ``simulate``): before the
+    first search, one sortie of a whole fresh pack (:func:`pilot_sortie`) is flown by the full simulation and its
+    estimate error starts the margin, which the verification would otherwise teach only after a search, so that
+    the search is made once with it, not twice.
 
     A plot whose sortie alone costs more than the fresh pack's budget is flown alone (any route through it costs
     more still): on a fresh pack if the estimate, or else the full simulation, accepts it, and reported
@@ -384,9 +423,15 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
     finite = np.isfinite(arcs.energy_J) & (arcs.duration_s > 0)
     power = float(arcs.energy_J[finite].sum() / arcs.duration_s[finite].sum())   # the field's mean arc power
     margin = 0.0
-    budget = {1.0: energy_budget(battery, power, 1.0, reserve)}
+    if simulate and pilot:
+        route = pilot_sortie(battery, reserve, arcs)
+        if route:
+            est = route_end_soc(battery, arcs, route, 1.0)
+            margin = max(0.0, est - flights.fly(tuple(plots[k] for k in route), 1.0).final_soc)
+    pilot_margin = margin
+    budget = {1.0: energy_budget(battery, power, 1.0, reserve + margin)}
     if soc0 != 1.0:
-        budget[soc0] = energy_budget(battery, power, soc0, reserve)
+        budget[soc0] = energy_budget(battery, power, soc0, reserve + margin)
     alone = np.array([arcs.route_sum((k,)) for k in range(arcs.n)])
     verdict: dict[tuple[tuple[str, ...], float], bool] = {}
     solo: set[int] = set()
@@ -489,7 +534,8 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
         out.append(Sortie(names, order, cost, res.flight.electric_energy_J, res.flight.mission_time_s, s0,
                           res.final_soc, float(np.nanmin(res.voltage[:res.end_index + 1])), True, pack))
     initial_used = soc0 == 1.0 or any(initial)
-    stats = VrpStats(solves, rounds, replans, budget[1.0], budget.get(soc0) if soc0 != 1.0 else None, margin, wall)
+    stats = VrpStats(solves, rounds, replans, budget[1.0], budget.get(soc0) if soc0 != 1.0 else None, margin, wall,
+                     pilot_margin)
     return tuple(out), initial_used, stats
 
 
