@@ -91,7 +91,8 @@ VRP_SEED = 0                        # fixed: the same search on the same problem
 ITERATIONS_PER_PLOT = 25
 REFINE_ITERATIONS_PER_PLOT = 6
 REFINE_ROUNDS = 4
-STARTS = 2                          # independent searches (seeds VRP_SEED + k SEED_STRIDE), the best kept
+STARTS = 2                          # independent searches (seeds VRP_SEED + k SEED_STRIDE), the best kept; one
+                                    # when the first search meets its wall-time cap
 SEED_STRIDE = 1000
 MAX_PERTURBATIONS = 10              # PyVRP's random moves between local searches (its default 25)
 ORDER_ITERATIONS = 500              # HGS-CVRP on one route's order: iterations without improvement (0.1 s at 35 plots)
@@ -339,7 +340,11 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
         sol = None
         for start in range(STARTS):       # independent searches, the best kept (the first of equals)
             first = seed + start * SEED_STRIDE
+            tic = time.perf_counter()
             found = search(init, ITERATIONS_PER_PLOT, first)
+            # a first search stopped by the wall-time cap (a starved machine, or thousands of plots) leaves no time
+            # for another start
+            capped = time_limit_s is None and time.perf_counter() - tic >= CAP_FACTOR * default_time_limit(n)
             for k in range(REFINE_ROUNDS):   # re-order, search on from there; until a round finds nothing better
                 better = search(reordered(found), REFINE_ITERATIONS_PER_PLOT, first + k + 1)
                 if objective(better) >= objective(found):
@@ -348,6 +353,8 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
             found = reordered(found)
             if sol is None or objective(found) < objective(sol):
                 sol = found
+            if capped:
+                break
     routes, initial = [], []
     for r in sol.routes():
         routes.append(_visits(r))
