@@ -21,7 +21,8 @@ from paper_repro import config
 from paper_repro.field.sorties import (FlightSpec, check_sorties, estimate_end_soc, plan_sorties, plan_sorties_vrp,
                                       tour_legs, vrp_sorties)
 from paper_repro.field.sorties.verify import single_flight_bound
-from paper_repro.field.sorties.vrp import ENERGY_UNIT_J, energy_budget, pilot_sortie, route_end_soc, sortie_arcs
+from paper_repro.field.sorties.vrp import (ENERGY_UNIT_J, STARTS, energy_budget, pilot_sortie, route_end_soc,
+                                          sortie_arcs)
 from paper_repro.pipeline.battery import load_battery
 from paper_repro.pipeline.map import map_from_dict
 from paper_repro.pipeline.route import solve_graph
@@ -237,6 +238,9 @@ def test_vrp_plan_is_verified_by_simulation(spec, field6):
     assert plan.initial_battery_used == initial[0] and plan.sorties[0].start_soc == (0.8 if initial[0] else 1.0)
     assert plan.battery_swaps == len(plan.sorties) - (1 if initial[0] else 0)
     assert plan.to_dict()["split_of"] == "vrp"
+    search = plan.to_dict()["sortie_search"]                                   # how it was found, in --json
+    assert search["solves"] >= 1 and search["starts"] == STARTS * search["solves"]
+    assert 0.0 <= search["pilot_margin"] <= search["margin"] and search["replans"] == plan.replans
 
 
 def test_the_pilot_sortie_fills_one_pack_and_starts_the_margin(spec, field6):

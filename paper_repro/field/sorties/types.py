@@ -79,6 +79,7 @@ class SortiePlan:
     # (least energy of any tour J, most the pack delivers above the reserve J, factor) when that bound, not a
     # simulation, showed the single flight infeasible (``verify.single_flight_bound``; end SoC and energy then NaN)
     single_flight_bound: tuple[float, float, float] | None = None
+    search: dict | None = None          # how the VRP found the sorties (``vrp.VrpStats`` as a dict); None: no VRP
 
     @property
     def order(self) -> tuple[str, ...]:
@@ -112,7 +113,7 @@ class SortiePlan:
                     zip(("tour_min_J", "deliverable_J", "factor"), map(float, self.single_flight_bound))),
                 "battery_soc": self.soc0, "reserve": self.reserve, "battery_swaps": self.battery_swaps,
                 "initial_battery_used": self.initial_battery_used, "replans": self.replans,
-                "split_of": self.split_of,
+                "split_of": self.split_of, "sortie_search": self.search,
                 "route_method": self.tour.method, "route_proven_optimal": self.tour.proven_optimal,
                 "sorties": [s.to_dict() for s in self.sorties]}
 

@@ -277,6 +277,7 @@ class VrpSolution:
     initial: tuple[bool, ...]
     feasible: bool
     solution: object = None          # the PyVRP solution, to warm-start the next round
+    starts: int = 1                  # independent searches made (``STARTS``, fewer after a capped first search)
 
 
 def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: float | None,
@@ -309,6 +310,7 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
                              clients=[pyvrp.Client(location=k) for k in range(1, n + 1)],
                              depots=[pyvrp.Depot(location=0)], vehicle_types=types,
                              distance_matrices=[matrix], duration_matrices=[np.zeros_like(matrix)])
+    made = 1
     if n == 1:
         sol = pyvrp.Solution(data, [pyvrp.Route(data, [0], len(types) - 1)])
     else:
@@ -339,7 +341,7 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
                                          for r in initial_solution.routes()])
         sol = None
         for start in range(STARTS):       # independent searches, the best kept (the first of equals)
-            first = seed + start * SEED_STRIDE
+            first, made = seed + start * SEED_STRIDE, start + 1
             tic = time.perf_counter()
             found = search(init, ITERATIONS_PER_PLOT, first)
             # a first search stopped by the wall-time cap (a starved machine, or thousands of plots) leaves no time
@@ -362,7 +364,7 @@ def solve_sortie_vrp(arcs: SortieArcs, budget_fresh_J: float, budget_initial_J: 
     order = sorted(range(len(routes)), key=lambda k: (not initial[k], routes[k]))   # the initial pack first
     ok = sol.is_feasible() and sorted(v for r in routes for v in r) == list(range(n))
     ok = ok and all(finite[a, b] for r in routes for a, b in zip([0, *(v + 1 for v in r)], [*(v + 1 for v in r), 0]))
-    return VrpSolution(tuple(routes[k] for k in order), tuple(initial[k] for k in order), bool(ok), sol)
+    return VrpSolution(tuple(routes[k] for k in order), tuple(initial[k] for k in order), bool(ok), sol, made)
 
 
 def _visits(route) -> tuple[int, ...]:
@@ -391,7 +393,8 @@ class _Flights:
 @dataclass(frozen=True)
 class VrpStats:
     """How the VRP plan was found: solves, rounds that lowered a budget or raised the margin, the final budgets
-    and margin, the wall seconds in the search, and the pilot sortie's margin."""
+    and margin, the wall seconds in the search, the pilot sortie's margin and the searches' starts (``plan --json``
+    ``sortie_search``)."""
     solves: int
     budget_rounds: int
     replans: int
@@ -400,6 +403,7 @@ class VrpStats:
     margin: float
     search_wall_s: float
     pilot_margin: float = 0.0        # the margin the pilot sortie set before the first search (0: none flown)
+    starts: int = 0                  # independent searches over all solves (``VrpSolution.starts``)
 
 
 def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: float = 1.0, *,
@@ -462,7 +466,7 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
                 raise unreachable(mission, plots[k], spec, flights.fly((plots[k],), 1.0))
             solo.add(k)
 
-    solves = rounds = replans = 0
+    solves = rounds = replans = searches = 0
     wall = 0.0
     previous = reuse = None
     for _ in range(MAX_ROUNDS):
@@ -477,7 +481,7 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
             sol = solve_sortie_vrp(sub, budget[1.0], budget.get(soc0) if soc0 != 1.0 else None, limit,
                                    previous[1] if previous is not None and previous[0] == rest else None, seed)
             wall += time.perf_counter() - tic
-            solves += 1
+            solves, searches = solves + 1, searches + sol.starts
             if not sol.feasible:
                 raise VrpNoRoutes(f"sorties (vrp): PyVRP found no routes within the pack's energy in {searched} "
                                   f"(fresh pack {budget[1.0] / 1e3:.1f} kJ): try --sorties split or a longer "
@@ -542,7 +546,7 @@ def vrp_sorties(mission: MissionMap, graph: nx.DiGraph, spec: FlightSpec, soc0: 
                           res.final_soc, float(np.nanmin(res.voltage[:res.end_index + 1])), True, pack))
     initial_used = soc0 == 1.0 or any(initial)
     stats = VrpStats(solves, rounds, replans, budget[1.0], budget.get(soc0) if soc0 != 1.0 else None, margin, wall,
-                     pilot_margin)
+                     pilot_margin, searches)
     return tuple(out), initial_used, stats
 
 
@@ -583,4 +587,5 @@ def plan_sorties_vrp(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: 
     sorties, initial_used, stats = vrp_sorties(mission, graph, spec, soc0, plots=listed, time_limit_s=time_limit_s,
                                                flights=flights, seed=seed)
     return SortiePlan(sorties=sorties, initial_battery_used=initial_used, replans=stats.replans, split_of="vrp",
+                      search=dataclasses.asdict(stats),
                       **common)
