@@ -50,6 +50,7 @@ from gekko_models import leg as leg_module  # noqa: E402
 from gekko_models.profile import trapezoid_duration  # noqa: E402
 from gekko_models.realistic import REALISTIC, Wind, leg_energy_floor_J, level_speeds  # noqa: E402
 from gekko_models.validation import InputError, LegSolveError  # noqa: E402
+from paper_repro.fileio import atomic_write_text  # noqa: E402
 
 OUT = ROOT / "results" / "realistic"
 FIGURES = ROOT / "docs" / "figures"
@@ -72,9 +73,7 @@ def vehicle(name: str):
 
 def write_json(path: Path, data: dict) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
-    tmp.replace(path)
+    atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
     log(f"wrote {path}")
     return path
 
@@ -315,7 +314,7 @@ def step_pareto(args: argparse.Namespace) -> dict:
                     "sorties": 0, "note": why(v)} for v in args.speeds if v not in solvable]
         csv_path = OUT / f"pareto_{args.field}_{vname}.csv"
         png = OUT / f"pareto_{args.field}_{vname}.png"
-        cmd = [str(ROOT / ".venv" / "bin" / "paper-repro"), "plan", str(FIELDS[args.field].relative_to(ROOT)),
+        cmd = [str(Path(sys.executable).with_name("paper-repro")), "plan", str(FIELDS[args.field].relative_to(ROOT)),
                "--params", f"data/params/{vname}.yaml", "--energy-model", model, "--pareto",
                "--pareto-speeds", ",".join(f"{v:g}" for v in solvable), "--pareto-csv",
                str(csv_path.relative_to(ROOT)), "--pareto-plot", str(png.relative_to(ROOT)),

@@ -200,7 +200,7 @@ def simulate_discharge(params: BatteryParams, t, power_W, soc0: float, i_filt0: 
 
 
 def constant_power_end_state(p: BatteryParams, power_W: float, duration_s: float, steps: int, soc0: float,
-                    i_filt0: float) -> tuple[float, float, bool]:
+                             i_filt0: float) -> tuple[float, float, bool]:
     """``simulate_discharge(p, np.linspace(0, duration_s, steps + 1), power_W, soc0, i_filt0)``'s last SoC and
     filtered current, and whether it ran without a cut-off to a finite SoC, in float arithmetic operation for
     operation (the same numbers to the last bit) without its arrays: the sortie estimate

@@ -24,23 +24,9 @@ import numpy as np
 
 
 from . import targets
-from .common import LoadMonitor, TreeMemory, fmt, trial_field_function
+from .common import LoadMonitor, TreeMemory, fmt, trial_field_path
 
 GIB = 1024.0                      # MB per GiB
-
-
-def centre_takeoff(collection: dict) -> None:
-    """Move the take-off Point of a ``trial_field`` collection to the mean of its plots' corners (``takeoff:
-    "centre"``), halving the farthest plot's distance. Not the default: the mean can fall within a metre of a plot,
-    and the surrogate's design legs then start at 1 m, where the leg solve at 2 m/s fails."""
-    corners = [xy for f in collection["features"] if f["geometry"]["type"] == "Polygon"
-               for xy in f["geometry"]["coordinates"][0][:-1]]
-    lon, lat = (sum(c[k] for c in corners) / len(corners) for k in (0, 1))
-    for f in collection["features"]:
-        if f["properties"].get("role") == "takeoff":
-            alt = f["geometry"]["coordinates"][2:]
-            f["geometry"]["coordinates"] = [lon, lat, *alt]
-            f["properties"]["name"] = "field centre"
 
 
 def one_tree_bound(n: int, edges: list[tuple[int, int, float]], iterations: int = 300) -> float:
@@ -125,17 +111,12 @@ def run(quick: bool, work: Path) -> dict:
     from distributed import LocalCluster       # the optional [dask] extra: only this step needs it
 
     t = targets.inputs("scaling", quick)
-    trial_field = trial_field_function()
     rows, stopped = [], None
     for n in t["plots"]:
         if stopped:
             rows.append({"plots": n, "skipped": stopped})
             continue
-        field = work / f"scaling-trial-{n}.geojson"
-        collection = trial_field(n, t["seed"])
-        if t["takeoff"] == "centre":
-            centre_takeoff(collection)
-        field.write_text(json.dumps(collection))
+        field = trial_field_path(n, t["seed"], work)
         cache = work / f"scaling-cache-{n}"
         row: dict = {"plots": n}
         with LoadMonitor() as load, TreeMemory() as mem:
@@ -183,7 +164,7 @@ def run(quick: bool, work: Path) -> dict:
         if n <= t["gap_up_to"]:
             row["route"] = _route_gap(field, cache, t["neighbours"], out["order"], surrogate=bool(out.get("surrogate")))
         rows.append(row)
-    return {"seed": t["seed"], "takeoff": t["takeoff"], "extra_args": list(t["extra_args"]),
+    return {"seed": t["seed"], "extra_args": list(t["extra_args"]),
             "neighbours": t["neighbours"], "workers": t["workers"], "timeout_s": t["timeout_s"],
             "sizes": rows,
             "max_plots_done": max([r["plots"] for r in rows if "solves" in r], default=None),
@@ -194,7 +175,7 @@ def section(res: dict) -> list[str]:
     s = res["scaling"]
     lines = ["", f"## (i) Scaling: `paper-repro plan` on trials of {s['sizes'][0]['plots']} to "
              f"{s['sizes'][-1]['plots']} plots, Dask LocalCluster of {s['workers']} workers, --neighbours "
-             f"{s['neighbours']}, take-off at the {'field centre' if s.get('takeoff') == 'centre' else 'field corner'}, "
+             f"{s['neighbours']}, take-off at the field corner, "
              f"empty cache, .plan export{''.join(' ' + a for a in s.get('extra_args', ()))}", "",
              "| plots | wall s | peak RSS GiB (tree) | candidate / distinct legs | solves | solves/s | sorties | "
              "energy kJ | route gap (<= vs 1-tree bound) | load before / after |",

@@ -564,16 +564,17 @@ def plan_sorties_vrp(mission: MissionMap, graph: nx.DiGraph, tour: Route, spec: 
     flights = _Flights(mission, spec)
     plots = tuple(tour.order[1:-1])
     bound = single_flight_bound(graph, mission.start.id, plots, spec, soc0)
+    common = dict(tour=tour, soc0=soc0, reserve=spec.reserve)
     if bound is not None and bound.infeasible:
         feasible, single = False, None
-        common = dict(tour=tour, soc0=soc0, reserve=spec.reserve, feasible_single_flight=False,
-                      single_flight_end_soc=math.nan, single_flight_cutoff_s=None, single_flight_energy_J=math.nan,
+        common.update(feasible_single_flight=False, single_flight_end_soc=math.nan, single_flight_cutoff_s=None,
+                      single_flight_energy_J=math.nan,
                       single_flight_bound=(bound.tour_min_J, bound.deliverable_J, bound.factor))
     else:
         single = flights.fly(plots, soc0)
         feasible = spec.within_limits(single)
-        common = dict(tour=tour, soc0=soc0, reserve=spec.reserve, feasible_single_flight=feasible,
-                      single_flight_end_soc=single.final_soc, single_flight_cutoff_s=single.cutoff_time_s,
+        common.update(feasible_single_flight=feasible, single_flight_end_soc=single.final_soc,
+                      single_flight_cutoff_s=single.cutoff_time_s,
                       single_flight_energy_J=single.flight.electric_energy_J)
     if feasible:
         arcs = sortie_arcs(graph, mission, spec, plots)
