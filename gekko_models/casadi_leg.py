@@ -31,7 +31,9 @@ the same solver, built when first needed.
 """
 from __future__ import annotations
 
+import functools
 import math
+import os
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -39,9 +41,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .energy_models import hover_power
-from .leg import LegSolution, check_feasible, off_end_or_bounds, unphysical_energy
+from .leg_checks import LegSolution, check_feasible, off_end_or_bounds, unphysical_energy
 from .leg_model import BACKWARD_MPS, LegSettings, leg_time_grid, rest_at_leg_ends
-from .profile import trapezoid_duration
 from .realistic import MathOps, RotorFlightState
 from .realistic.ops import smooth_floor
 from .rigid_body import body_z_axis, euler_moments
@@ -280,6 +281,9 @@ def _transcribe(vehicle: Vehicle, settings: LegSettings, horizontal: bool) -> _C
             nlp.constrain((ux * vel[0] + uy * vel[1])[after], -BACKWARD_MPS, math.inf)
 
     x = ca.vertcat(*[ca.vec(v) for v in nlp.x])
+    # IPOPT's MUMPS runs on CasADi's own OpenBLAS, read when the plugin first loads: a second thread doubled the
+    # CPU time of a leg at the same wall time (1.0 against 2.0 CPU-s, 2625 variables); a user's setting is kept
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     options = {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "tol": s.tol,
                                               "linear_solver": "mumps",
                                               "mumps_scaling": 8}}   # MUMPS' default scaling stalled a 6 m leg
@@ -340,7 +344,7 @@ class CasadiLegSolver:
         d = float(np.linalg.norm(p1 - p0))
         if d <= 0:
             raise InputError(f"{name}: start and end coincide")
-        T = trapezoid_duration(d, s.speed, s.pt)
+        T = s.base_duration_s(p0, p1)
         check_feasible(self.vehicle, p0, p1, T, s, name)
         horizontal = not self.vehicle.flight_state or float(np.hypot(*(p1[:2] - p0[:2]))) > 0
         problem = self.problem(horizontal)
@@ -380,3 +384,10 @@ class CasadiLegSolver:
 
 class _Failed(Exception):
     pass
+
+
+@functools.lru_cache(maxsize=4)
+def compiled_solver(vehicle: Vehicle, settings: LegSettings) -> CasadiLegSolver:
+    """This process's solver of ``vehicle`` on ``settings``, compiled on first use (``solve_leg`` with
+    ``settings.solver`` 'casadi': a pool worker or a Dask worker compiles once and solves all its legs)."""
+    return CasadiLegSolver(vehicle, settings)

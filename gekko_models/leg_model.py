@@ -72,7 +72,7 @@ import numpy as np
 
 from .energy_models import hover_power
 from .params import QuadrotorParams
-from .profile import FlightProfile
+from .profile import FlightLimits, FlightProfile, trapezoid_duration
 from .realistic import MATH, MathOps, RestState, RotorFlightState, gekko_ops, realistic_constants, rest_state
 from .rigid_body import body_z_axis, euler_moments
 from .validation import InputError
@@ -83,6 +83,9 @@ if TYPE_CHECKING:   # gekko is imported when a model is built, not with the pack
     from gekko.gk_operators import GK_Intermediate
     from gekko.gk_parameter import GK_FV, GK_MV, GKParameter
     from gekko.gk_variable import GKVariable
+
+
+LEG_SOLVERS = ("gekko", "casadi")   # GEKKO (the reference) and the compiled transcription of gekko_models.casadi_leg
 
 
 @dataclass(frozen=True)
@@ -104,9 +107,18 @@ class LegSettings:
     angle_max: float = math.pi / 2     # rad, eq. 12
     max_iter: int = 400
     tol: float = 1e-6
+    # the optimal profile: the final time free from the shortest leg these limits fly (tf_bounds (1, high) as
+    # multiples of it, :meth:`base_duration_s`); None: the trapezoid duration at V_k
+    limits: FlightLimits | None = None
+    solver: str = "gekko"              # the backend solving the problem: LEG_SOLVERS
 
     def __post_init__(self) -> None:
         FlightProfile(self.speed, self.pt)
+        if self.solver not in LEG_SOLVERS:
+            raise InputError(f"leg solver must be one of {', '.join(LEG_SOLVERS)}, got {self.solver!r}")
+        if self.limits is not None and not (self.free_time and self.tf_bounds[0] == 1.0):
+            raise InputError("flight limits bound a free final time from the shortest leg they fly: they need "
+                             f"free_time and tf_bounds starting at 1, got {self.free_time}, {self.tf_bounds!r}")
         if not isinstance(self.nodes, int) or self.nodes < 5:
             raise InputError(f"nodes must be a whole number >= 5, got {self.nodes!r}")
         lo, hi = self.tf_bounds
@@ -128,9 +140,23 @@ class LegSettings:
         """The same problem on a discretisation twice as fine (used to check convergence)."""
         return replace(self, nodes=2 * self.nodes - 1)
 
+    def base_duration_s(self, start: Sequence[float], end: Sequence[float]) -> float:
+        """The duration T (s) the leg's final time is fixed at or scaled from: the trapezoid duration at V_k
+        (eq. 16-19), or with ``limits`` the shortest leg they fly (``FlightLimits.shortest_duration_s``)."""
+        p0, p1 = np.asarray(start, float), np.asarray(end, float)
+        if self.limits is None:
+            return trapezoid_duration(float(np.linalg.norm(p1 - p0)), self.speed, self.pt)
+        return self.limits.shortest_duration_s(float(np.hypot(*(p1[:2] - p0[:2]))), float(p1[2] - p0[2]), self.pt)
+
     def as_dict(self) -> dict:
-        """The settings as a mapping (for cache keys)."""
-        return dataclasses.asdict(self)
+        """The settings as a mapping (for cache keys); ``limits`` and ``solver`` only when they are not the
+        defaults, so the keys of the paper's problems keep their form."""
+        d = dataclasses.asdict(self)
+        if self.limits is None:
+            del d["limits"]
+        if self.solver == "gekko":
+            del d["solver"]
+        return d
 
 
 def rest_at_leg_ends(vehicle: Vehicle) -> RestState:

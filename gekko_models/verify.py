@@ -42,7 +42,7 @@ from .validation import InputError
 from .vehicle import Vehicle
 
 if TYPE_CHECKING:
-    from .leg import LegSolution
+    from .leg_checks import LegSolution
 
 INTERPOLATIONS = ("quadratic", "linear")
 

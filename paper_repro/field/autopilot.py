@@ -22,9 +22,10 @@ the whole seconds; the hold still makes it stop at the plot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Sequence
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
 
+from gekko_models.profile import FlightLimits
 from gekko_models.validation import finite_number, positive
 
 from paper_repro.errors import InputError
@@ -40,14 +41,19 @@ ARRIVALS = ("takeoff", "transit", "descent")   # legs that end at a waypoint: th
 @dataclass(frozen=True)
 class Firmware:
     """An autopilot firmware: its MAV_AUTOPILOT number (QGC's ``firmwareType``), its return altitude parameter with
-    that parameter's default, its vertical speeds of automatic missions, and what it honours of a waypoint (module
-    docstring): the acceptance radius, the yaw, and the hold to a step of ``hold_step_s`` (0: any hold)."""
+    that parameter's default, its vertical speeds of automatic missions, its limits of a mission leg's horizontal
+    speed and acceleration (:attr:`limits`, with the parameters that set them, ``limit_params``), and what it
+    honours of a waypoint (module docstring): the acceptance radius, the yaw, and the hold to a step of
+    ``hold_step_s`` (0: any hold)."""
     name: str
     autopilot: int
     rtl_param: str
     rtl_alt_m: float
     climb_speed_mps: float
     descent_speed_mps: float
+    speed_max_mps: float
+    accel_max_mps2: float
+    limit_params: tuple[str, str, str, str]     # horizontal speed, acceleration, climb and descent speed
     honours_accept_radius: bool = True
     honours_yaw: bool = True
     hold_step_s: float = 0.0
@@ -57,13 +63,22 @@ class Firmware:
         hold_s = float(hold_s)
         return hold_s if self.hold_step_s <= 0 else math.floor(hold_s / self.hold_step_s) * self.hold_step_s
 
+    @property
+    def limits(self) -> FlightLimits:
+        """What the firmware flies of a mission leg by default (docs/autopilot-parameters.md)."""
+        return FlightLimits(self.speed_max_mps, self.accel_max_mps2, self.climb_speed_mps, self.descent_speed_mps)
 
-# PX4: RTL_RETURN_ALT 30 m, MPC_Z_V_AUTO_UP / MPC_Z_V_AUTO_DN 3 / 1 m/s; ArduCopter: RTL_ALT 1500 cm,
-# WPNAV_SPEED_UP / WPNAV_SPEED_DN 250 / 150 cm/s
+
+# PX4: RTL_RETURN_ALT 30 m, MPC_Z_V_AUTO_UP / MPC_Z_V_AUTO_DN 3 / 1 m/s, MPC_XY_VEL_MAX 12 m/s, MPC_ACC_HOR 3 m/s^2;
+# ArduCopter: RTL_ALT 1500 cm, WPNAV_SPEED_UP / WPNAV_SPEED_DN 250 / 150 cm/s, WPNAV_SPEED 1000 cm/s, WPNAV_ACCEL
+# 250 cm/s^2 (docs/autopilot-parameters.md gives the sources, and the newer PX4 defaults RTL_RETURN_ALT 60 m and
+# MPC_Z_V_AUTO_DN 1.5 m/s, not adopted: the paper-mode plans stay as they were)
 FIRMWARES = {f.name: f for f in (
-    Firmware("px4", 12, "RTL_RETURN_ALT", 30.0, 3.0, 1.0),
-    Firmware("ardupilot", 3, "RTL_ALT", 15.0, 2.5, 1.5, honours_accept_radius=False, honours_yaw=False,
-             hold_step_s=1.0))}
+    Firmware("px4", 12, "RTL_RETURN_ALT", 30.0, 3.0, 1.0, 12.0, 3.0,
+             ("MPC_XY_VEL_MAX", "MPC_ACC_HOR", "MPC_Z_V_AUTO_UP", "MPC_Z_V_AUTO_DN")),
+    Firmware("ardupilot", 3, "RTL_ALT", 15.0, 2.5, 1.5, 10.0, 2.5,
+             ("WPNAV_SPEED", "WPNAV_ACCEL", "WPNAV_SPEED_UP", "WPNAV_SPEED_DN"),
+             honours_accept_radius=False, honours_yaw=False, hold_step_s=1.0))}
 
 
 def _check_end(end: str) -> None:
@@ -157,11 +172,50 @@ class FlownLeg:
         return self.kind in ARRIVALS
 
 
-def flown_legs(mission: MissionMap, plots: Sequence[str], autopilot: AutopilotProfile, speed_mps: float,
-               height: float | None = None) -> tuple[FlownLeg, ...]:
+SPEED_STEP_MPS = 0.01   # a leg's own speed is written, and so flown, to the centimetre per second
+
+
+@dataclass(frozen=True)
+class LegSpeeds:
+    """Each leg's own cruise speed (m/s), by (from id, to id): a plan flown at per-leg optimal profiles (``plan
+    --profile optimal``). The mission files write it (a DO_CHANGE_SPEED wherever it changes), the battery check
+    flies it and the leg cost assumed it: the trapezoid of the leg's optimal duration T, V = d / (T (1 - pt)),
+    rounded to :data:`SPEED_STEP_MPS` (:meth:`from_durations`)."""
+    table: tuple[tuple[str, str, float], ...]
+    _index: dict = field(init=False, repr=False, compare=False, hash=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_index", {(a, b): float(v) for a, b, v in self.table})
+
+    @classmethod
+    def from_durations(cls, legs: Iterable[tuple[str, str, float, float]], pt: float) -> "LegSpeeds":
+        """The speeds of legs (from id, to id, length m, duration s) flown as trapezoids of acceleration fraction
+        ``pt`` in their durations."""
+        return cls(tuple((a, b, round(d / (t * (1.0 - pt)) / SPEED_STEP_MPS) * SPEED_STEP_MPS)
+                         for a, b, d, t in legs))
+
+    def of(self, a: str, b: str) -> float:
+        """The speed of leg ``a`` -> ``b`` (InputError when the plan has none)."""
+        try:
+            return self._index[(a, b)]
+        except KeyError:
+            raise InputError(f"leg {a}->{b} has no planned speed (not among the plan's costed legs)") from None
+
+    def __len__(self) -> int:
+        return len(self.table)
+
+
+def leg_speed(speed_mps: float | LegSpeeds, a: str, b: str) -> float:
+    """The cruise speed of leg ``a`` -> ``b``: one V_k for every leg, or the leg's own."""
+    return speed_mps.of(a, b) if isinstance(speed_mps, LegSpeeds) else float(speed_mps)
+
+
+def flown_legs(mission: MissionMap, plots: Sequence[str], autopilot: AutopilotProfile,
+               speed_mps: float | LegSpeeds, height: float | None = None) -> tuple[FlownLeg, ...]:
     """The legs of the module docstring of a sortie from the map's start over ``plots`` (ids, in order, each leg
-    allowed by the map), the transit and return legs at ``speed_mps``. ``height`` (m above the take-off point) sets
-    every altitude; ``None`` keeps each point's own ``z``."""
+    allowed by the map), the transit and return legs at ``speed_mps``: one V_k, or each leg's own
+    (:class:`LegSpeeds`; the return flies the speed of the leg from the last plot to the start). ``height`` (m
+    above the take-off point) sets every altitude; ``None`` keeps each point's own ``z``."""
     plots = mission.validate_order(plots)
     if not plots:
         raise InputError("order names no plot")
@@ -174,15 +228,17 @@ def flown_legs(mission: MissionMap, plots: Sequence[str], autopilot: AutopilotPr
     ground = (*home, 0.0)
     here = (*home, float(s.z if height is None else height))
     legs = [FlownLeg("takeoff", ground, here, ap.climb_speed_mps)]
+    previous = s.id
     for pid in plots:
         p = mission.point(pid)
         pos = (float(p.x), float(p.y), float(p.z if height is None else height))
-        legs.append(FlownLeg("transit", here, pos, speed_mps, plot=pid, hold_s=float(ap.hold_s)))
-        here = pos
+        legs.append(FlownLeg("transit", here, pos, leg_speed(speed_mps, previous, pid), plot=pid,
+                             hold_s=float(ap.hold_s)))
+        here, previous = pos, pid
     if ap.end == "rtl" and here[2] < ap.rtl_alt_m:
         top = (here[0], here[1], float(ap.rtl_alt_m))
         legs.append(FlownLeg("rtl-climb", here, top, ap.climb_speed_mps))
         here = top
-    legs.append(FlownLeg("return", here, (*home, here[2]), speed_mps))
+    legs.append(FlownLeg("return", here, (*home, here[2]), leg_speed(speed_mps, previous, s.id)))
     legs.append(FlownLeg("descent", (*home, here[2]), ground, ap.descent_speed_mps))
     return tuple(legs)

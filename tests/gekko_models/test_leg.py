@@ -348,7 +348,7 @@ def test_unphysical_leg_energies_are_named(params):
 
 
 def test_solutions_off_the_end_point_or_past_the_rotor_bound_are_refused():
-    from gekko_models.leg import END_TOL_M, off_end_or_bounds
+    from gekko_models.leg_checks import END_TOL_M, off_end_or_bounds
     s, end = LegSettings(), np.array([6.0, 0.0, 5.0])
     ok = np.full((4, 3), 900.0)
     assert off_end_or_bounds(end + END_TOL_M / 2, end, ok, s) is None

@@ -19,7 +19,7 @@ import numpy as np
 from gekko_models import FlightProfile, LegSettings, Vehicle, hover_power
 
 from paper_repro.errors import InputError
-from paper_repro.field.autopilot import AutopilotProfile, flown_legs
+from paper_repro.field.autopilot import AutopilotProfile, LegSpeeds, flown_legs
 from paper_repro.pipeline.battery import BatteryParams, simulate_discharge
 
 from paper_repro.pipeline.costs import CostMatrix
@@ -143,6 +143,7 @@ class FlightSpec:
     reserve: float = DEFAULT_RESERVE
     sim_dt: float = PLAN_SIM_DT
     autopilot: AutopilotProfile | None = AutopilotProfile()
+    leg_speeds: LegSpeeds | None = None   # each leg's own speed (per-leg optimal profiles); None: V_k on every leg
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.reserve) and 0.0 <= self.reserve < 1.0):
@@ -162,7 +163,7 @@ class FlightSpec:
             return simulate_flight(traj, self.vehicle, sim_dt=self.sim_dt)
         join = _Join(self)
         waypoints = []
-        for leg in flown_legs(mission, plots, self.autopilot, self.speed):
+        for leg in flown_legs(mission, plots, self.autopilot, self.speeds):
             join.fly(np.array(leg.start_m), np.array(leg.end_m), leg.speed_mps)
             if leg.arrives:
                 join.arrive()
@@ -198,6 +199,11 @@ class FlightSpec:
     @property
     def speed(self) -> float:
         return self.settings.speed
+
+    @property
+    def speeds(self) -> float | LegSpeeds:
+        """The transit legs' cruise speeds: each leg's own (:attr:`leg_speeds`), or V_k on every leg."""
+        return self.settings.speed if self.leg_speeds is None else self.leg_speeds
 
     @property
     def pt(self) -> float:
