@@ -18,9 +18,13 @@ RESULTS_DIR = REPO_ROOT / "results"
 # The vehicles and packs the commands default to, one name each (docs/vehicles-and-batteries.md says which uses which).
 REFERENCE_VEHICLE = PARAMS_DIR / "morbidi2016.yaml"    # reference [8]'s quadrotor as published: the reproduction's
 CALIBRATED_VEHICLE = PARAMS_DIR / "paper_calibrated.yaml"  # the same, damped to the paper's energies: the plan's
-IRIS_VEHICLE = PARAMS_DIR / "iris.yaml"                # the 3DR IRIS of the realistic energy model: power's
+                                                       # with the paper's energy models
+IRIS_VEHICLE = PARAMS_DIR / "iris.yaml"                # the 3DR IRIS of the realistic energy model: power's and
+                                                       # the plan's
 PAPER_PACK = PARAMS_DIR / "battery_3s.yaml"            # the 3S pack of the paper's Module 4: the reproduction's
 PHANTOM2_PACK = PARAMS_DIR / "phantom2_pack.yaml"      # the same model at a Phantom 2 pack's capacity: the plan's
+                                                       # with the paper's energy models
+IRIS_PACK = PARAMS_DIR / "iris_pack.yaml"              # the same model at the IRIS+ pack's capacity: the plan's
 PAPER_MAP = MAPS_DIR / "paper_fig3.yaml"
 
 CACHE_ENV = "PAPER_REPRO_CACHE"

@@ -46,7 +46,10 @@ def add_leg_options(p: argparse.ArgumentParser, defaults: LegDefaults = LegDefau
     p.add_argument("--pt", type=float, default=0.3,
                    help="acceleration fraction of each leg (0, 0.5] (default %(default)s)")
     p.add_argument("--energy-model", choices=ENERGY_MODELS, default="paper",
-                   help="'paper': eq. 9 with efficiency f_r; 'morbidi': reference [8]'s electrical model "
+                   help="'paper': the paper's eq. 9 (rotor power k_tau w^3 + J w w_dot over the efficiency f_r; "
+                        "no drag); 'morbidi': reference [8]'s electrical model of the motors (no drag); "
+                        "'realistic': drag, rotor aerodynamics in climb and forward flight, motor and ESC losses "
+                        "and limits, wind (modelling notes section 10; validated against measured IRIS power) "
                         "(default %(default)s)")
     p.add_argument("--params", default=str(defaults.params),
                    help=f"vehicle (quadrotor parameters) YAML (default {_repo_path(defaults.params)}: "

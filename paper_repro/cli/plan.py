@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from gekko_models.leg_model import LEG_SOLVERS
 from gekko_models.validation import finite_number
 
 from paper_repro import config
@@ -24,7 +25,7 @@ from paper_repro.cli.common import (JSON_LIMITS, MAP_LIMITS, LegDefaults, add_co
                                     vehicle_from_args, vehicle_line, vehicle_summary)
 from paper_repro.errors import InputError
 from paper_repro.field.autopilot import DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, END_ACTIONS, FIRMWARES, MissionOptions
-from paper_repro.field.defaults import PLAN_DEFAULTS
+from paper_repro.field.defaults import PLAN_DEFAULTS, PROFILES
 from paper_repro.field.export import FORMATS
 from paper_repro.field.pareto import DEFAULT_SPEEDS
 from paper_repro.field.plan import (AUTO_SURROGATE_MIN_PLOTS, EXPORT_DT, LEG_COSTS, Exports, PlanOptions, PlanResult,
@@ -37,6 +38,14 @@ from paper_repro.pipeline.trajectory import max_samples
 from paper_repro.timing import recording
 
 
+def _speed_action(p: argparse.ArgumentParser) -> argparse.Action:
+    return next(a for a in p._actions if a.dest == "speed")
+
+
+def _repo(path: Path) -> str:
+    return str(path.relative_to(config.REPO_ROOT))
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="plan a real field: route, battery sorties, mission files", description=__doc__)
     p.add_argument("field", help="field (GeoJSON/CSV of plots in lat/lon, plots within "
@@ -45,9 +54,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--takeoff", default=None, help="take-off point LAT,LON[,ALT] (overrides the field's)")
     p.add_argument("--height", type=float, default=None,
                    help=f"flight height above ground in m (fields only; default {PLAN_DEFAULTS.height_m:g})")
-    add_leg_options(p, LegDefaults(PLAN_DEFAULTS.speed_mps, "the paper's Test 3; --pareto chooses the speed instead",
-                                   PLAN_DEFAULTS.vehicle, "reference [8]'s vehicle calibrated to the paper's energies"))
-    p.set_defaults(speed=None)   # None: the default unless --pareto chooses (so that --speed with --pareto is caught)
+    add_leg_options(p, LegDefaults(PLAN_DEFAULTS.speed_mps, "", PLAN_DEFAULTS.vehicle,
+                                   "the 3DR IRIS, with --energy-model realistic; with paper or morbidi "
+                                   f"{_repo(PLAN_DEFAULTS.paper_vehicle)}, reference [8]'s vehicle calibrated to the "
+                                   "paper's energies"))
+    _speed_action(p).help = (
+        "cruise speed V_k in m/s of every leg, the paper's trapezoid; giving it means --profile fixed (default by "
+        f"--profile: fixed {PLAN_DEFAULTS.speed_mps:g}, optimal {FIRMWARES['px4'].speed_max_mps:g}; fixed: the "
+        "paper's Test 3; optimal: the firmware's horizontal speed limit --max-speed, the fastest any leg is flown, "
+        "each leg at its own; --pareto chooses the speed instead)")
+    # None: the default unless --pareto chooses (so that --speed with --pareto is caught); the vehicle, the pack and
+    # the profile follow the energy model (PlanOptions)
+    p.set_defaults(speed=None, params=None, energy_model=PLAN_DEFAULTS.energy_model)
+    p.add_argument("--profile", choices=PROFILES, default=None,
+                   help="optimal: each leg flown at its own energy-optimal duration (a free final time in the leg "
+                        "problem), no faster than the autopilot flies (--max-speed, --max-accel and the firmware's "
+                        "climb and descent speeds), its speed written as a DO_CHANGE_SPEED per leg; fixed: one "
+                        "cruise speed V_k (--speed) on every leg, the paper's trapezoid (default: optimal with "
+                        "--energy-model realistic, fixed with paper or morbidi, --speed or --pareto)")
+    p.add_argument("--leg-solver", choices=("auto", *LEG_SOLVERS), default="auto",
+                   help="backend of the leg problems: gekko (the reference model) or casadi (the same equations "
+                        "compiled once, held to GEKKO within 0.1 %% by the tests; about 5x less CPU per leg); auto: "
+                        "casadi with --energy-model realistic, gekko with the paper's models (default %(default)s)")
     add_cost_options(p)
     p.set_defaults(return_to_start=True)   # every sortie returns to the take-off point
     p.add_argument("--pareto", action="store_true", help="sweep V_k, plan every speed, choose by --objective")
@@ -57,8 +85,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pareto-plot", default=None, help="PNG of the front (default results/<field>-pareto.png)")
     p.add_argument("--pareto-csv", default=None, help="CSV of the sweep's points")
     p.add_argument("--objective", default="energy", help="energy | time | weighted:W (W in [0, 1]) (default energy)")
-    p.add_argument("--battery", default=str(PLAN_DEFAULTS.pack),
-                   help=f"battery YAML (default {PLAN_DEFAULTS.pack.relative_to(config.REPO_ROOT)})")
+    p.add_argument("--battery", default=None,
+                   help=f"battery YAML (default {_repo(PLAN_DEFAULTS.pack)}, the IRIS+'s 5.1 Ah pack, with "
+                        f"--energy-model realistic; {_repo(PLAN_DEFAULTS.paper_pack)} with paper or morbidi)")
     p.add_argument("--capacity", type=float, default=None,
                    help="pack capacity in Ah, replacing the file's (the same pack shape: BatteryParams.with_capacity)")
     p.add_argument("--battery-soc", type=float, default=PLAN_DEFAULTS.soc0,
@@ -138,7 +167,9 @@ def _options(args: argparse.Namespace) -> PlanOptions:
     mission = MissionOptions(args.hold, args.accept_radius, args.end, args.firmware, args.rtl_alt)
     return PlanOptions(
         field=Path(args.field), takeoff=_takeoff(args.takeoff), height_m=args.height, speed_mps=args.speed,
-        battery=Path(args.battery), capacity_Ah=args.capacity, soc0=args.battery_soc, reserve=args.reserve,
+        energy_model=args.energy_model, vehicle=None if args.params is None else Path(args.params),
+        profile=args.profile, leg_solver=args.leg_solver,
+        battery=None if args.battery is None else Path(args.battery), capacity_Ah=args.capacity, soc0=args.battery_soc, reserve=args.reserve,
         neighbours=args.neighbours, merge_m=args.merge_legs, leg_costs=args.leg_costs, method=args.method,
         time_limit_s=args.time_limit, sorties=args.sorties, sim_dt_s=args.sim_dt,
         exports=Exports(tuple(Path(f) for f in args.export), mission, args.dt),
@@ -166,11 +197,27 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> tuple[PlanResult, dict]:
     options = _options(args)
     args.speed = options.flight_speed_mps      # the leg problem's V_k (a sweep replaces it)
+    args.params = str(options.vehicle_path)
     vehicle = vehicle_from_args(args, params_from_args(args))
     request = options.request(vehicle, settings_from_args(args))
     with engine_from_args(args) as engine:
         result = plan_mission(request, engine)
     return result, vehicle_summary(args, vehicle)
+
+
+def _wind_text(wind) -> str:
+    return "" if wind.speed_mps == 0 else f", wind {wind.speed_mps:g} m/s from {wind.from_deg:g} deg"
+
+
+def _speeds_text(fp) -> str:
+    """The plan's cruise speeds in words: one V_k, or the range of the legs' own (the optimal profile)."""
+    speeds = fp.spec.leg_speeds
+    if speeds is None:
+        return f"V_k {fp.settings.speed:g} m/s"
+    v = [s for _, _, s in speeds.table]
+    lim = fp.settings.limits
+    return (f"each leg at its optimal speed ({min(v):g}-{max(v):g} m/s; limits {lim.speed_max_mps:g} m/s, "
+            f"{lim.accel_max_mps2:g} m/s^2)")
 
 
 def _pct(x: float | None) -> str:
@@ -182,7 +229,8 @@ def _print_table(result: PlanResult, wall: float, vehicle: dict, timing: dict[st
     plan, c = fp.plan, fp.costs
     tour = plan.tour
     print(f"{mission.name}{' (reconstruction)' if mission.reconstruction else ''}: {len(mission.plot_ids)} plots, "
-          f"V_k {fp.settings.speed:g} m/s, pt {fp.settings.pt:g}, {fp.spec.vehicle.energy_model} energy model")
+          f"{_speeds_text(fp)}, pt {fp.settings.pt:g}, {fp.spec.vehicle.energy_model} energy model"
+          f"{_wind_text(fp.spec.vehicle.wind)}")
     print(f"  {vehicle_line(vehicle)}; battery {fp.spec.battery.name}")
     print(f"  legs: {fp.candidate_legs} candidate ({c.distinct_legs} distinct, {c.unique_solves} solved, "
           f"{c.cache_hits} from cache) in {c.wall_s:.1f} s")

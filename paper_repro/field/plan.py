@@ -12,6 +12,7 @@ file's content is built before any is written, and all are written together (``f
 """
 from __future__ import annotations
 
+import dataclasses
 import glob
 import math
 import re
@@ -19,12 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from gekko_models import FlightProfile, LegSettings, Vehicle
+from gekko_models import FlightLimits, FlightProfile, LegSettings, Vehicle, energy_model
+from gekko_models.leg_model import LEG_SOLVERS
 from gekko_models.validation import positive
 
 from paper_repro import config
-from paper_repro.field.autopilot import AutopilotProfile, MissionOptions
-from paper_repro.field.defaults import PLAN_DEFAULTS
+from paper_repro.field.autopilot import FIRMWARES, AutopilotProfile, MissionOptions
+from paper_repro.field.defaults import PLAN_DEFAULTS, PROFILES, uses_paper_defaults
 from paper_repro.field.export import FORMATS, PLAN_FORMATS, MissionRoute, SortieNote, build_route, export_mission
 from paper_repro.field.geodesy import require_origin
 from paper_repro.field.pareto import Objective, ParetoSweep, parse_objective, plot_front, sweep
@@ -118,7 +120,9 @@ class PlanRequest:
     sorties: str = PLAN_DEFAULTS.sorties
     leg_costs: str = "exact"
     """'exact' (every leg solved), 'surrogate' (``costs.surrogate``: level legs from a fit, refused where it does
-    not apply) or 'auto' (the surrogate above ``AUTO_SURROGATE_MIN_PLOTS`` plots where it applies)."""
+    not apply) or 'auto' (the surrogate from the first plot with the optimal profile, whose fit needs a few dozen
+    solves where a field has hundreds of legs, and above ``AUTO_SURROGATE_MIN_PLOTS`` plots with the paper's
+    models, where it applies)."""
     merge_m: float = 0.0
     """legs whose canonical offsets agree within this many metres share one exact solve (``LegCostEngine``)."""
 
@@ -134,7 +138,8 @@ class PlanRequest:
             if self.leg_costs == "surrogate":
                 raise
             return False
-        return self.leg_costs == "surrogate" or len(self.field.mission.plot_ids) > AUTO_SURROGATE_MIN_PLOTS
+        return (self.leg_costs == "surrogate" or self.spec.settings.limits is not None
+                or len(self.field.mission.plot_ids) > AUTO_SURROGATE_MIN_PLOTS)
 
     def engine(self, engine: LegCostEngine) -> LegCostEngine:
         """``engine`` with this request's merging, as a :class:`SurrogateEngine` when :meth:`uses_surrogate`."""
@@ -152,15 +157,23 @@ class PlanOptions:
     option that can be checked alone (one-line InputError), so that a bad option fails before any work;
     :meth:`request` reads the pack and the field and checks the rest.
 
+    ``energy_model`` picks the other defaults (``defaults.uses_paper_defaults``): ``vehicle`` and ``battery`` None
+    are the model's vehicle and pack, ``profile`` None is 'optimal' with the realistic model and 'fixed' with the
+    paper's (and with ``speed_mps`` or a sweep, which fly one V_k); ``leg_solver`` 'auto' is CasADi with the
+    realistic model and GEKKO with the paper's (whose plans it leaves exactly as they were).
     ``speed_mps`` None: ``PLAN_DEFAULTS.speed_mps``, or the sweep's when ``pareto_speeds`` asks for one (the two
-    exclude each other); ``height_m`` None: ``PLAN_DEFAULTS.height_m`` (``takeoff`` and ``height_m`` are for
+    exclude each other); the optimal profile's V_k is the autopilot's horizontal speed limit; ``height_m`` None: ``PLAN_DEFAULTS.height_m`` (``takeoff`` and ``height_m`` are for
     GeoJSON/CSV fields only, a YAML map places its points itself); ``objective`` chooses the sweep's point
     (``pareto.parse_objective``); ``reserve`` is checked where it is kept, by ``FlightSpec``."""
     field: Path
     takeoff: tuple[float, ...] | None = None       # (lat, lon[, alt]): overrides the field's take-off point
     height_m: float | None = None
     speed_mps: float | None = None
-    battery: Path = PLAN_DEFAULTS.pack
+    energy_model: str = PLAN_DEFAULTS.energy_model
+    vehicle: Path | None = None                    # quadrotor parameters YAML (None: the energy model's default)
+    battery: Path | None = None                    # battery YAML (None: the energy model's default)
+    profile: str | None = None                     # PROFILES (None: the energy model's default)
+    leg_solver: str = "auto"                       # LEG_SOLVERS or 'auto'
     capacity_Ah: float | None = None               # replaces the pack's capacity (BatteryParams.with_capacity)
     soc0: float = PLAN_DEFAULTS.soc0
     reserve: float = PLAN_DEFAULTS.reserve
@@ -181,6 +194,15 @@ class PlanOptions:
     def __post_init__(self) -> None:
         if self.pareto_speeds is not None and self.speed_mps is not None:
             raise InputError("--speed and --pareto are exclusive (--pareto chooses the speed; see --pareto-speeds)")
+        energy_model(self.energy_model)
+        if self.profile is not None and self.profile not in PROFILES:
+            raise InputError(f"--profile must be one of {', '.join(PROFILES)}, got {self.profile!r}")
+        if self.profile == "optimal" and (self.speed_mps is not None or self.pareto_speeds is not None):
+            raise InputError(f"--profile optimal chooses each leg's speed: it excludes "
+                             f"{'--speed' if self.speed_mps is not None else '--pareto'} (one V_k for every leg, "
+                             "--profile fixed)")
+        if self.leg_solver not in ("auto", *LEG_SOLVERS):
+            raise InputError(f"--leg-solver must be one of auto, {', '.join(LEG_SOLVERS)}, got {self.leg_solver!r}")
         check_soc(self.soc0, "--battery-soc")
         if self.height_m is not None:
             positive(self.height_m, "--height")
@@ -215,9 +237,54 @@ class PlanOptions:
                                      "(local metres)")
 
     @property
+    def paper_defaults(self) -> bool:
+        return uses_paper_defaults(self.energy_model)
+
+    @property
+    def vehicle_path(self) -> Path:
+        """The quadrotor parameters flown: ``vehicle``, else the energy model's default."""
+        if self.vehicle is not None:
+            return self.vehicle
+        return PLAN_DEFAULTS.paper_vehicle if self.paper_defaults else PLAN_DEFAULTS.vehicle
+
+    @property
+    def battery_path(self) -> Path:
+        """The pack flown: ``battery``, else the energy model's default."""
+        if self.battery is not None:
+            return self.battery
+        return PLAN_DEFAULTS.paper_pack if self.paper_defaults else PLAN_DEFAULTS.pack
+
+    @property
+    def flight_profile(self) -> str:
+        """'optimal' (each leg its own duration) or 'fixed' (one V_k), as the class docstring says."""
+        if self.profile is not None:
+            return self.profile
+        fixed = self.paper_defaults or self.speed_mps is not None or self.pareto_speeds is not None
+        return "fixed" if fixed else PLAN_DEFAULTS.profile
+
+    @property
+    def flight_limits(self) -> FlightLimits:
+        """What the autopilot flies of a leg (the firmware's limits): the optimal profile's bounds."""
+        return FIRMWARES[self.exports.mission.firmware].limits
+
+    @property
     def flight_speed_mps(self) -> float:
-        """V_k of the flight (without a sweep; a sweep flies its own speeds)."""
+        """V_k of the flight (without a sweep; a sweep flies its own speeds): with the optimal profile the
+        autopilot's horizontal speed limit, the fastest any leg is flown."""
+        if self.flight_profile == "optimal":
+            return self.flight_limits.speed_max_mps
         return PLAN_DEFAULTS.speed_mps if self.speed_mps is None else self.speed_mps
+
+    def leg_settings(self, settings: LegSettings) -> LegSettings:
+        """``settings`` (V_k, pt, nodes of the command line) as this plan solves its legs: on the backend of
+        ``leg_solver``, and with the optimal profile free in time from the shortest leg :attr:`flight_limits` fly
+        to ``PLAN_DEFAULTS.leg_time_max`` times that."""
+        solver = self.leg_solver if self.leg_solver != "auto" else (
+            "gekko" if self.paper_defaults else "casadi")
+        if self.flight_profile == "fixed":
+            return dataclasses.replace(settings, solver=solver)
+        return dataclasses.replace(settings, solver=solver, free_time=True, limits=self.flight_limits,
+                                   tf_bounds=(1.0, PLAN_DEFAULTS.leg_time_max))
 
     def source(self) -> FieldSource:
         """Where the plots come from (:class:`FieldSource`)."""
@@ -230,7 +297,8 @@ class PlanOptions:
         """The plan of these options for ``vehicle`` on the leg problem ``settings`` (at
         :attr:`flight_speed_mps`): the pack read and the flight spec made (its autopilot flies what the missions
         say), then the field read and checked against the exports and the memory, before any leg is solved."""
-        battery = load_battery(self.battery)
+        battery = load_battery(self.battery_path)
+        settings = self.leg_settings(settings)
         if self.capacity_Ah is not None:
             battery = battery.with_capacity(self.capacity_Ah)
         autopilot = AutopilotProfile.from_mission(self.exports.mission)

@@ -122,7 +122,10 @@ def _used(request, dest: str):
             "method": request.method, "sim_dt": spec.sim_dt, "dt": exports.dt_s, "hold": mission.hold_s,
             "accept_radius": mission.accept_radius_m, "end": mission.end, "firmware": mission.firmware,
             "rtl_alt": mission.return_alt_m, "return_to_start": True, "sorties": request.sorties,
-            "leg_costs": request.leg_costs, "merge_legs": request.merge_m}[dest]
+            "leg_costs": request.leg_costs, "merge_legs": request.merge_m,
+            "profile": "fixed" if spec.settings.limits is None else "optimal",
+            "leg_solver": "auto" if spec.settings.solver == ("casadi" if spec.vehicle.flight_state else "gekko")
+            else spec.settings.solver}[dest]
 
 
 def test_plan_help_defaults_are_what_it_flies(request_of):
@@ -140,10 +143,10 @@ def test_plan_help_defaults_are_what_it_flies(request_of):
             assert ",".join(f"{v:g}" for v in pareto.pareto.speeds) == stated[1], flag
         elif action.dest == "objective":
             assert str(pareto.pareto.objective) == stated[1], flag
-        elif stated is not None and stated[0] == "--firmware":
+        elif stated is not None and stated[0] in ("--firmware", "--profile"):
             for pair in stated[1].split(","):
-                firmware, value = pair.split()
-                assert _used(request_of("--firmware", firmware), action.dest) == float(value), (flag, firmware)
+                choice, value = pair.split()
+                assert _used(request_of(stated[0], choice), action.dest) == float(value), (flag, choice)
         elif stated is not None and is_value(stated[1]):
             assert _same(stated[1], _used(plain, action.dest)), (flag, stated[1], _used(plain, action.dest))
         else:
@@ -152,7 +155,12 @@ def test_plan_help_defaults_are_what_it_flies(request_of):
             continue
         checked.add(action.dest)
     assert {"speed", "height", "params", "battery", "hold", "accept_radius", "rtl_alt", "end", "firmware"} <= checked
-    assert plain.pareto is None and plain.spec.settings.speed == PLAN_DEFAULTS.speed_mps
+    assert plain.pareto is None and plain.spec.settings.limits is not None      # the optimal profile
+    assert request_of("--profile", "fixed").spec.settings.speed == PLAN_DEFAULTS.speed_mps
+    paper = request_of("--energy-model", "paper")      # the paper's models: the plan of before, one flag away
+    assert paper.spec.settings.limits is None and paper.spec.settings.speed == PLAN_DEFAULTS.speed_mps
+    assert paper.spec.settings.solver == "gekko" and paper.spec.vehicle.params == load_params(PLAN_DEFAULTS.paper_vehicle)
+    assert paper.spec.battery == load_battery(PLAN_DEFAULTS.paper_pack)
 
 
 # --- errors name the flags ---------------------------------------------------------------------------------------

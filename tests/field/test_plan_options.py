@@ -17,12 +17,23 @@ RICE = config.FIELDS_DIR / "rice_trial_60.geojson"
 
 
 def test_defaults_name_the_plans_vehicle_and_pack():
-    assert PLAN_DEFAULTS.vehicle == config.CALIBRATED_VEHICLE != config.REFERENCE_VEHICLE
-    assert PLAN_DEFAULTS.pack == config.PHANTOM2_PACK != config.PAPER_PACK
+    # real physics by default: the IRIS on its own pack, each leg at its optimal duration, on the compiled backend
+    assert (PLAN_DEFAULTS.vehicle, PLAN_DEFAULTS.pack) == (config.IRIS_VEHICLE, config.IRIS_PACK)
     options = PlanOptions(RICE)
-    assert (options.battery, options.soc0, options.reserve) == (PLAN_DEFAULTS.pack, 1.0, PLAN_DEFAULTS.reserve)
-    assert options.flight_speed_mps == PLAN_DEFAULTS.speed_mps
+    assert (options.vehicle_path, options.battery_path) == (config.IRIS_VEHICLE, config.IRIS_PACK)
+    assert (options.soc0, options.reserve) == (1.0, PLAN_DEFAULTS.reserve)
+    assert options.flight_profile == "optimal" and options.flight_speed_mps == 12.0   # PX4's MPC_XY_VEL_MAX
+    settings = options.leg_settings(LegSettings(speed=options.flight_speed_mps))
+    assert settings.free_time and settings.limits == options.flight_limits and settings.solver == "casadi"
     assert options.source().height_m == PLAN_DEFAULTS.height_m
+    # the paper's models: the plan of before, one flag away
+    assert PLAN_DEFAULTS.paper_vehicle == config.CALIBRATED_VEHICLE != config.REFERENCE_VEHICLE
+    assert PLAN_DEFAULTS.paper_pack == config.PHANTOM2_PACK != config.PAPER_PACK
+    paper = PlanOptions(RICE, energy_model="paper")
+    assert (paper.vehicle_path, paper.battery_path) == (PLAN_DEFAULTS.paper_vehicle, PLAN_DEFAULTS.paper_pack)
+    assert paper.flight_profile == "fixed" and paper.flight_speed_mps == PLAN_DEFAULTS.speed_mps
+    assert paper.leg_settings(LegSettings(speed=2.0)) == LegSettings(speed=2.0)      # GEKKO, fixed time
+    assert PlanOptions(RICE, speed_mps=3.0).flight_profile == "fixed"
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -39,6 +50,11 @@ def test_defaults_name_the_plans_vehicle_and_pack():
     (dict(objective="fastest"), "fastest"),
     (dict(pareto_speeds=(1.0, -2.0)), "--pareto-speeds"),
     (dict(pareto_speeds=(1.0,), pareto_pts=(0.9,)), "--pareto-pts"),
+    (dict(profile="optimal", speed_mps=2.0), "--profile optimal chooses each leg's speed: it excludes --speed"),
+    (dict(profile="optimal", pareto_speeds=(1.0, 2.0)), "it excludes --pareto"),
+    (dict(profile="fastest"), "--profile must be one of optimal, fixed"),
+    (dict(leg_solver="scipy"), "--leg-solver must be one of auto, gekko, casadi"),
+    (dict(energy_model="magic"), "energy model must be one of"),
 ])
 def test_bad_options_are_refused_by_their_flag(kwargs, message):
     with pytest.raises(InputError) as exc:

@@ -3,16 +3,19 @@ tour and the tour's verified sorties by the method of ``methods.SORTIE_METHODS``
 split the same way (estimate only) as the baseline."""
 from __future__ import annotations
 
+import dataclasses
+
 import networkx as nx
 
 from paper_repro.errors import InputError
+from paper_repro.field.autopilot import LegSpeeds
 from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS, candidate_legs
 from paper_repro.field.sorties.methods import DEFAULT_SORTIES, SORTIE_METHODS, SortieRequest, check_sorties, plan_by
 from paper_repro.field.sorties.split import plan_sorties
 from paper_repro.field.sorties.types import FieldPlan, FlightSpec
 from paper_repro.field.sorties.verify import check_reachable, single_flight_bound
 from paper_repro.pipeline.battery import check_soc
-from paper_repro.pipeline.costs import LegCostEngine
+from paper_repro.pipeline.costs import CostMatrix, LegCostEngine
 from paper_repro.pipeline.map import MissionMap
 from paper_repro.pipeline.route import build_graph, listed_route, solve_graph
 from paper_repro.timing import stage
@@ -32,6 +35,16 @@ def surely_several_sorties(graph: nx.DiGraph, mission: MissionMap, spec: FlightS
     return bound is not None and bound.infeasible
 
 
+def with_leg_speeds(spec: FlightSpec, costs: CostMatrix) -> FlightSpec:
+    """``spec`` flying each leg of ``costs`` at its own speed when its legs are free in time (``settings.limits``:
+    the trapezoid of the leg's optimal duration, ``autopilot.LegSpeeds``), else ``spec`` itself (V_k)."""
+    if spec.settings.limits is None:
+        return spec
+    t = costs.table
+    speeds = LegSpeeds.from_durations(zip(t.waypoint_i, t.waypoint_f, t.length_m, t.duration_s), spec.pt)
+    return dataclasses.replace(spec, leg_speeds=speeds)
+
+
 def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,
                neighbours: int | None = DEFAULT_NEIGHBOURS, method: str = "auto", time_limit_s: float | None = None,
                engine: LegCostEngine = LegCostEngine(), sorties: str = DEFAULT_SORTIES) -> FieldPlan:
@@ -40,7 +53,8 @@ def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,
     vehicle-routing problem (``vrp/``; ``time_limit_s`` is then also each VRP search's, in wall seconds; if the
     search finds no routes within the budgets, the split is made instead and ``split_of`` says so).
 
-    The legs to and from the start are solved first so that an unreachable plot is reported before the rest of
+    With free-time legs (``spec.settings.limits``) each leg is flown, simulated and exported at its own speed
+    (:func:`with_leg_speeds`; ``FieldPlan.spec`` carries them). The legs to and from the start are solved first so that an unreachable plot is reported before the rest of
     the matrix is computed."""
     settings = spec.settings
     soc0 = check_soc(soc0, "initial battery SoC")     # before the leg costs, the first use of the pack
@@ -48,8 +62,9 @@ def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,
     legs = candidate_legs(mission, neighbours)
     s = mission.start.id
     home = engine.costs(mission, spec.vehicle, settings, legs=[leg for leg in legs if s in leg])
-    check_reachable(mission, build_graph(mission, home.table, where="computed costs"), spec)
+    check_reachable(mission, build_graph(mission, home.table, where="computed costs"), with_leg_speeds(spec, home))
     costs = engine.costs(mission, spec.vehicle, settings, legs=legs)
+    spec = with_leg_speeds(spec, costs)
     graph = build_graph(mission, costs.table, where="computed costs")
     tour_limit = time_limit_s
     if chosen.brief_tour and time_limit_s is None and surely_several_sorties(graph, mission, spec, soc0):

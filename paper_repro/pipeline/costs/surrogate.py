@@ -45,7 +45,7 @@ import numpy as np
 import pandas as pd
 from numpy.polynomial import chebyshev as C
 
-from gekko_models import LegSettings, QuadrotorParams, Vehicle, Wind, hover_power, trapezoid_duration
+from gekko_models import FlightLimits, LegSettings, QuadrotorParams, Vehicle, Wind, hover_power, trapezoid_duration
 
 from paper_repro import __version__
 from paper_repro.errors import InputError
@@ -62,13 +62,18 @@ TARGET_ERROR = 0.005   # worst held-out relative error in E the surrogate is mea
 
 @dataclass(frozen=True)
 class SurrogateDesign:
-    """Numbers of Chebyshev-Lobatto nodes in log-length and in heading (the fit interpolates through them)."""
+    """Numbers of Chebyshev-Lobatto nodes in log-length and in heading (the fit interpolates through them); in a
+    wind (the optimal profile's fit, :class:`OptimalLegSurrogate`) ``circle_headings`` equally spaced courses over
+    the full circle instead."""
     lengths: int = 6
     headings: int = 2
+    circle_headings: int = 8
 
     def __post_init__(self) -> None:
         if self.lengths < 2 or self.headings < 2:
             raise InputError(f"surrogate design needs >= 2 lengths and >= 2 headings, got {self}")
+        if self.circle_headings < 4 or self.circle_headings % 2:
+            raise InputError(f"surrogate design needs an even number >= 4 of circle headings, got {self}")
 
 
 @dataclass(frozen=True)
@@ -106,6 +111,15 @@ class LegSurrogate:
         u, v = _coords(self.length_range, self.symmetric_xy, d, heading_rad)
         return (self.hover_power_W * trapezoid_duration(d, self.speed, self.pt)
                 + C.chebval2d(u, v, np.array(self.coefficients)) / d)
+
+    def duration(self, length_m, heading_rad) -> np.ndarray:
+        """The legs' duration (s): the trapezoid's at V_k (eq. 16-19), fixed."""
+        return trapezoid_duration(np.asarray(length_m, float), self.speed, self.pt)
+
+    def leg_heading(self, leg: LegProblem) -> float:
+        """The heading (rad) of a canonical leg in this model's sector (:func:`heading`)."""
+        return (math.atan2(min(leg.a, leg.b), max(leg.a, leg.b)) if self.symmetric_xy
+                else math.atan2(leg.b, leg.a))
 
     def describe(self) -> str:
         """The one line every use prints: what the model is and its worst held-out error."""
@@ -191,7 +205,10 @@ def _save(path: Path, model: LegSurrogate) -> None:
 
 def check_settings(vehicle: Vehicle, settings: LegSettings) -> None:
     """An InputError when the surrogate does not apply to ``vehicle`` and ``settings``: free-time legs, the
-    realistic energy model, a wind (module docstring)."""
+    realistic energy model, a wind (module docstring), except the optimal profile's legs (``settings.limits``),
+    which :class:`OptimalLegSurrogate` fits for every energy model and wind."""
+    if settings.limits is not None:
+        return
     if settings.free_time:
         raise InputError("surrogate leg costs need fixed-duration legs (free_time off): the duration of a "
                          "free-time leg is not known without a solve")
@@ -203,10 +220,13 @@ def check_settings(vehicle: Vehicle, settings: LegSettings) -> None:
 
 def _fit(vehicle: Vehicle, settings: LegSettings, bracket: tuple[float, float], height: float,
          design: SurrogateDesign, engine: LegCostEngine,
-         memo: dict[str, LegSurrogate] | None = None) -> tuple[LegSurrogate, int, int]:
+         memo: dict[str, LegSurrogate] | None = None,
+         extremes: tuple[float, float] | None = None) -> tuple[LegSurrogate, int, int]:
     """The model, the exact solves run and the cache hits (both 0 when the model itself was cached, or fitted
     before in this run: ``memo``, model key -> model)."""
     check_settings(vehicle, settings)
+    if settings.limits is not None:
+        return _fit_optimal(vehicle, settings, height, design, engine, memo, extremes or bracket)
     key = _model_key(vehicle, settings, height, bracket, design)
     if memo is not None and key in memo:
         return memo[key], 0, 0
@@ -251,6 +271,233 @@ def _fit(vehicle: Vehicle, settings: LegSettings, bracket: tuple[float, float], 
     return model, len(problems) - hits, hits
 
 
+# --- the optimal profile's legs: free in time from the shortest leg the autopilot flies -------------------------
+
+RANGE_PAD = 1e-6   # relative: the optimal fit's range is the field's own shortest to longest level leg, padded
+
+
+@dataclass(frozen=True)
+class OptimalPiece:
+    """One length interval of :class:`OptimalLegSurrogate` and its coefficients (of E / T_0 and of T / T_0)."""
+    length_range: tuple[float, float]
+    length_nodes: int
+    energy_coefficients: tuple[float, ...]
+    duration_coefficients: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class OptimalLegSurrogate:
+    """A fitted model of the level legs of one (parameters, energy model, wind, settings, height) flown at their
+    optimal durations (``settings.limits``): the leg's mean power over its shortest flyable duration T_0(d)
+    (``FlightLimits.shortest_duration_s``), E / T_0, and its duration ratio T / T_0 (>= 1), each a tensor
+    interpolant in log-length (Chebyshev-Lobatto) and heading: in still air the sector of the vehicle's planar
+    symmetries (cos 4 theta or cos 2 theta, as :class:`LegSurrogate`), in a wind the full circle (a trigonometric
+    interpolant through ``circle_headings`` equally spaced courses).
+
+    Over the field's own range of level legs, in pieces split where T_0 turns from acceleration-limited to
+    speed-limited (a kink in every leg's energy: one polynomial across it was 2.2 % off at 102 m on the rice
+    trial). Held out: the midpoints between each piece's lengths at midpoints between its headings (every other
+    one on the circle); :attr:`max_error` is the worst of them in E, every use shows it (:meth:`describe`)."""
+    key: str
+    length_range: tuple[float, float]
+    height: float
+    symmetric_xy: bool
+    circle: bool                             # in a wind: headings over the full circle
+    limits: tuple[float, float, float, float]
+    pt: float
+    heading_nodes: int
+    pieces: tuple[OptimalPiece, ...]
+    fit_points: tuple[tuple[float, float, float, float], ...]   # (length m, heading deg, exact E J, exact T s)
+    held_out: tuple[tuple[float, float, float, float, float, float], ...]   # (+ predicted E J, predicted T s)
+
+    def shortest_s(self, d: np.ndarray) -> np.ndarray:
+        """T_0 (s) of level legs of lengths ``d`` (m)."""
+        limits = FlightLimits(*self.limits)
+        return np.array([limits.shortest_duration_s(float(x), 0.0, self.pt) for x in np.ravel(d)]).reshape(d.shape)
+
+    def _evaluate(self, length_m, heading_rad, which: str) -> tuple[np.ndarray, np.ndarray]:
+        d = np.atleast_1d(np.asarray(length_m, float))
+        th = np.broadcast_to(np.asarray(heading_rad, float), d.shape)
+        lo, hi = self.length_range
+        if np.any(d < lo) or np.any(d > hi):
+            raise InputError(f"surrogate covers legs of {lo:g}-{hi:g} m, asked for "
+                             f"{float(np.min(d)):g}-{float(np.max(d)):g} m")
+        out = np.empty_like(d)
+        for k, piece in enumerate(self.pieces):
+            a, b = piece.length_range
+            mask = (d >= a) & (d <= b) if k == 0 else (d > a) & (d <= b)
+            if mask.any():
+                out[mask] = piece_basis(piece, self, d[mask], th[mask]) @ np.array(getattr(piece, which))
+        return d, out
+
+    def energy(self, length_m, heading_rad) -> np.ndarray:
+        """Predicted optimal leg energy (J) for lengths (m) and headings (rad, :meth:`leg_heading`)."""
+        d, y = self._evaluate(length_m, heading_rad, "energy_coefficients")
+        return self.shortest_s(d) * y
+
+    def duration(self, length_m, heading_rad) -> np.ndarray:
+        """Predicted optimal leg duration (s), never below the shortest flyable one."""
+        d, y = self._evaluate(length_m, heading_rad, "duration_coefficients")
+        return self.shortest_s(d) * np.maximum(y, 1.0)
+
+    def leg_heading(self, leg: LegProblem) -> float:
+        """The heading (rad) of a canonical leg: in the symmetric sector in still air, its course in a wind."""
+        if self.circle or not self.symmetric_xy:
+            return math.atan2(leg.b, leg.a)
+        return math.atan2(min(leg.a, leg.b), max(leg.a, leg.b))
+
+    @property
+    def max_error(self) -> float:
+        """Worst relative error in E over the held-out exact solves."""
+        return max(abs(pe - e) / e for _, _, e, _, pe, _ in self.held_out)
+
+    @property
+    def max_duration_error(self) -> float:
+        """Worst relative error in the duration over the held-out exact solves."""
+        return max(abs(pt - t) / t for _, _, _, t, _, pt in self.held_out)
+
+    def describe(self) -> str:
+        """The one line every use prints: what the model is and its worst held-out errors."""
+        lo, hi = self.length_range
+        where = f"{self.heading_nodes} courses round the circle (wind)" if self.circle else (
+            f"{self.heading_nodes} headings")
+        line = (f"surrogate leg costs (optimal profile) fitted to {len(self.fit_points)} exact solves ({lo:.4g}-"
+                f"{hi:.4g} m in {len(self.pieces)} piece{'s' if len(self.pieces) > 1 else ''}, {where}): worst "
+                f"held-out error {100 * self.max_error:.2g} % of the leg energy and "
+                f"{100 * self.max_duration_error:.2g} % of its duration over {len(self.held_out)} held-out solves")
+        if self.max_error > TARGET_ERROR:
+            line += f"; ABOVE the {100 * TARGET_ERROR:g} % target, prefer exact costs"
+        return line
+
+
+def _trig(theta: np.ndarray, m: int) -> np.ndarray:
+    """(len(theta), m): 1, cos k theta, sin k theta (k < m / 2), cos (m / 2) theta: the interpolation basis of m
+    equally spaced angles."""
+    cols = [np.ones_like(theta)]
+    for k in range(1, m // 2):
+        cols += [np.cos(k * theta), np.sin(k * theta)]
+    cols.append(np.cos(m // 2 * theta))
+    return np.column_stack(cols)
+
+
+def piece_basis(piece: OptimalPiece, model: OptimalLegSurrogate, d: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """The tensor basis (rows: points) of a piece: Chebyshev polynomials in log-length over its range and, in
+    heading, Chebyshev polynomials in cos 4 theta / cos 2 theta (sector) or :func:`_trig` (circle)."""
+    lo, hi = piece.length_range
+    u = 2.0 * (np.log(d) - math.log(lo)) / (math.log(hi) - math.log(lo)) - 1.0
+    lengths = C.chebvander(u, piece.length_nodes - 1)
+    headings = (_trig(theta, model.heading_nodes) if model.circle else
+                C.chebvander(np.cos((4.0 if model.symmetric_xy else 2.0) * theta), model.heading_nodes - 1))
+    return (lengths[:, :, None] * headings[:, None, :]).reshape(len(d), -1)
+
+
+def _pieces(lo: float, hi: float, limits: FlightLimits, pt: float, nodes: int) -> list[tuple[float, float, int]]:
+    """The length pieces of the range [lo, hi]: split where the shortest level leg turns speed-limited,
+    d = V_max^2 (1 - pt) / (A_max pt); each with nodes in proportion to its span in log-length (at least 3)."""
+    split = limits.speed_max_mps**2 * (1.0 - pt) / (limits.accel_max_mps2 * pt)
+    bounds = [lo, split, hi] if lo * (1 + 1e-3) < split < hi * (1 - 1e-3) else [lo, hi]
+    span = math.log(hi / lo)
+    return [(a, b, max(3, round(nodes * math.log(b / a) / span))) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _optimal_design(pieces: list[tuple[float, float, int]], circle: bool, symmetric_xy: bool,
+                    design: SurrogateDesign) -> tuple[list[list], list]:
+    """Per piece its fit points, and all held-out points, as (length m, heading rad)."""
+    if circle:
+        m = design.circle_headings
+        th = 2.0 * math.pi * np.arange(m) / m
+        mid = (th + math.pi / m)[::2]
+    else:
+        k = 4.0 if symmetric_xy else 2.0
+        v = _lobatto(design.headings)
+        th, mid = np.arccos(v) / k, np.arccos((v[1:] + v[:-1]) / 2.0) / k
+    fits, held = [], []
+    for lo, hi, n in pieces:
+        u = _lobatto(n)
+        length = lambda x: float(math.exp(math.log(lo) + (x + 1.0) / 2.0 * math.log(hi / lo)))  # noqa: E731
+        fits.append([(length(a), float(b)) for a in u for b in th])
+        held += [(length(a), float(b)) for a in (u[1:] + u[:-1]) / 2.0 for b in mid]
+    return fits, held
+
+
+def _fit_optimal(vehicle: Vehicle, settings: LegSettings, height: float, design: SurrogateDesign,
+                 engine: LegCostEngine, memo: dict | None,
+                 extremes: tuple[float, float]) -> tuple[OptimalLegSurrogate, int, int]:
+    """:func:`_fit` of :class:`OptimalLegSurrogate` over the level legs of lengths ``extremes`` (shortest,
+    longest)."""
+    lo, hi = extremes[0] * (1 - RANGE_PAD), extremes[1] * (1 + RANGE_PAD)
+    key = _model_key(vehicle, settings, height, (lo, hi), design)
+    if memo is not None and key in memo:
+        return memo[key], 0, 0
+    path = engine.cache.fit_path("surrogate", key)
+    cached = None if path is None else _load_optimal(path, key)
+    if cached is not None:
+        if memo is not None:
+            memo[key] = cached
+        return cached, 0, 0
+    p, limits = vehicle.params, settings.limits
+    symmetric_xy, circle = p.Ix == p.Iy, vehicle.wind != Wind()
+    spans = _pieces(lo, hi, limits, settings.pt, design.lengths)
+    fits, held_pts = _optimal_design(spans, circle, symmetric_xy, design)
+    problems, keys = {}, []
+    for d, th in [pt for fit in fits for pt in fit] + held_pts:
+        prob = canonical_leg(vehicle, (0.0, 0.0, height), (d * math.cos(th), d * math.sin(th), height))
+        k = cache_key(vehicle, prob, settings)
+        problems[k] = (prob, f"surrogate design leg {d:.4g} m at {math.degrees(th):.4g} deg")
+        keys.append(k)
+    results, hits = engine.solve(vehicle, settings, problems)
+    exact = {pt: (results[k]["energy_J"], results[k]["duration_s"])
+             for pt, k in zip([pt for fit in fits for pt in fit] + held_pts, keys)}
+    model = OptimalLegSurrogate(
+        key=key, length_range=(lo, hi), height=height, symmetric_xy=symmetric_xy, circle=circle,
+        limits=(limits.speed_max_mps, limits.accel_max_mps2, limits.climb_max_mps, limits.descent_max_mps),
+        pt=settings.pt, heading_nodes=design.circle_headings if circle else design.headings, pieces=(),
+        fit_points=(), held_out=())
+    pieces = []
+    for (a, b, n), fit in zip(spans, fits):
+        d, th = np.array([x for x, _ in fit]), np.array([y for _, y in fit])
+        shortest = model.shortest_s(d)
+        e, t = (np.array([exact[pt][i] for pt in fit]) for i in (0, 1))
+        piece = OptimalPiece((a, b), n, (), ())
+        basis = piece_basis(piece, model, d, th)
+        pieces.append(dataclasses.replace(piece, energy_coefficients=tuple(map(float, np.linalg.solve(basis, e / shortest))),
+                                          duration_coefficients=tuple(map(float, np.linalg.solve(basis, t / shortest)))))
+    model = dataclasses.replace(model, pieces=tuple(pieces))
+    hd, hth = np.array([x for x, _ in held_pts]), np.array([y for _, y in held_pts])
+    pe, pt_ = model.energy(hd, hth), model.duration(hd, hth)
+    model = dataclasses.replace(
+        model, fit_points=tuple((x, math.degrees(y), *map(float, exact[(x, y)])) for fit in fits for x, y in fit),
+        held_out=tuple((x, math.degrees(y), *map(float, exact[(x, y)]), float(q), float(r))
+                       for (x, y), q, r in zip(held_pts, pe, pt_)))
+    if path is not None:
+        raw = dataclasses.asdict(model)
+        raw.update(max_held_out_error=model.max_error, max_held_out_duration_error=model.max_duration_error)
+        atomic_write_text(path, json.dumps(raw, indent=1))
+    if memo is not None:
+        memo[key] = model
+    return model, len(problems) - hits, hits
+
+
+def _load_optimal(path: Path, key: str) -> OptimalLegSurrogate | None:
+    try:
+        raw = json.loads(path.read_text(encoding="utf-8"))
+        if raw.get("key") != key:
+            raise ValueError("key mismatch")
+        vals = {f.name: raw[f.name] for f in dataclasses.fields(OptimalLegSurrogate)}
+        vals["length_range"], vals["limits"] = tuple(map(float, vals["length_range"])), tuple(map(float, vals["limits"]))
+        vals["pieces"] = tuple(OptimalPiece(tuple(map(float, q["length_range"])), int(q["length_nodes"]),
+                                            tuple(map(float, q["energy_coefficients"])),
+                                            tuple(map(float, q["duration_coefficients"]))) for q in vals["pieces"])
+        for k in ("fit_points", "held_out"):
+            vals[k] = tuple(tuple(map(float, r)) for r in vals[k])
+        return OptimalLegSurrogate(**vals)
+    except FileNotFoundError:
+        return None
+    except (ValueError, KeyError, TypeError, AttributeError, OSError):
+        path.unlink(missing_ok=True)   # corrupt: refit (the design solves are in the leg cache)
+        return None
+
+
 def fit_surrogate(vehicle: Vehicle, settings: LegSettings, length_range: tuple[float, float], height: float, *,
                   design: SurrogateDesign = SurrogateDesign(),
                   engine: LegCostEngine = LegCostEngine()) -> LegSurrogate:
@@ -262,11 +509,13 @@ def fit_surrogate(vehicle: Vehicle, settings: LegSettings, length_range: tuple[f
 def surrogate_costs(mission: MissionMap, vehicle: Vehicle, settings: LegSettings, *,
                     return_to_start: bool = False, legs=None, design: SurrogateDesign = SurrogateDesign(),
                     engine: LegCostEngine = LegCostEngine(), length_range: tuple[float, float] | None = None,
-                    exact_below_m: float = 0.0,
-                    memo: dict[str, LegSurrogate] | None = None) -> tuple[CostMatrix, LegSurrogate | None]:
+                    exact_below_m: float = 0.0, memo: dict[str, LegSurrogate] | None = None,
+                    extremes: tuple[float, float] | None = None) -> tuple[CostMatrix, LegSurrogate | None]:
     """The eq. 14 matrix of ``mission`` with level legs from the surrogate (fitted to ``length_range``, default
     the bracket of the legs' lengths, or loaded) and any other leg solved exactly, both by ``engine``; also the
-    model (None: no leg came from it). Level legs shorter than ``exact_below_m`` are solved exactly too."""
+    model (None: no leg came from it). Level legs shorter than ``exact_below_m`` are solved exactly too.
+    ``extremes``: the shortest and longest level legs the model must serve (default: these legs'), held out by
+    the optimal profile's fit."""
     tic = time.perf_counter()
     check_settings(vehicle, settings)
     legs = list(legs) if legs is not None else mission.candidate_legs(return_to_start)
@@ -281,13 +530,15 @@ def surrogate_costs(mission: MissionMap, vehicle: Vehicle, settings: LegSettings
     if level:
         lengths = np.array([math.hypot(probs[i].a, probs[i].b) for i in level])
         bracket = length_bracket(lengths) if length_range is None else tuple(map(float, length_range))
-        model, solved, hits = _fit(vehicle, settings, bracket, min(probs[i].z0 for i in level), design, engine, memo)
-        energy = model.energy(lengths, [heading(vehicle.params, probs[i]) for i in level])
-        for i, e, d in zip(level, energy, lengths):
+        extremes = (float(lengths.min()), float(lengths.max())) if extremes is None else extremes
+        model, solved, hits = _fit(vehicle, settings, bracket, min(probs[i].z0 for i in level), design, engine, memo,
+                                   extremes)
+        headings = [model.leg_heading(probs[i]) for i in level]
+        energy, duration = model.energy(lengths, headings), model.duration(lengths, headings)
+        for i, e, d, t in zip(level, energy, lengths, duration):
             a, b = legs[i]
             rows[i] = {"waypoint_i": a, "cost_J": float(e), "waypoint_f": b, "length_m": mission.leg_length(a, b),
-                       "duration_s": trapezoid_duration(float(d), settings.speed, settings.pt),
-                       "status": "surrogate", "solve_s": 0.0, "source": "surrogate"}
+                       "duration_s": float(t), "status": "surrogate", "solve_s": 0.0, "source": "surrogate"}
     solver = "surrogate"
     if other:
         exact = engine.costs(mission, vehicle, settings, legs=[legs[i] for i in other])
@@ -303,6 +554,11 @@ def surrogate_costs(mission: MissionMap, vehicle: Vehicle, settings: LegSettings
 def level_length_range(mission: MissionMap) -> tuple[float, float]:
     """The bracket (:func:`length_bracket`) of every level leg between two of the map's points (start included),
     whichever of them are candidates: one surrogate then serves every subset of the map's legs."""
+    return length_bracket(level_lengths(mission))
+
+
+def level_lengths(mission: MissionMap) -> tuple[float, float]:
+    """The shortest and longest level leg between two of the map's points (start included)."""
     pts = np.array([mission.start.position] + [mission.point(i).position for i in mission.plot_ids], float)
     lo, hi = math.inf, 0.0
     for z in np.unique(pts[:, 2]):
@@ -316,7 +572,7 @@ def level_length_range(mission: MissionMap) -> tuple[float, float]:
                 lo, hi = min(lo, float(d.min())), max(hi, float(d.max()))
     if hi == 0.0:
         raise InputError(f"{mission.source or mission.name}: no level leg to fit a surrogate to")
-    return length_bracket([lo, hi])
+    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -340,10 +596,11 @@ class SurrogateEngine(LegCostEngine):
     def costs(self, mission: MissionMap, vehicle: Vehicle, settings: LegSettings, *,
               return_to_start: bool = False, legs: Iterable[tuple[str, str]] | None = None) -> CostMatrix:
         with stage("leg costs"):
+            extremes = level_lengths(mission)
             matrix, _ = surrogate_costs(mission, vehicle, settings, return_to_start=return_to_start, legs=legs,
                                         design=self.design, engine=self.exact(),
-                                        length_range=level_length_range(mission), exact_below_m=self.exact_below_m,
-                                        memo=self.models)
+                                        length_range=length_bracket(extremes), exact_below_m=self.exact_below_m,
+                                        memo=self.models, extremes=extremes)
         return matrix
 
     def used_models(self) -> list[LegSurrogate]:
