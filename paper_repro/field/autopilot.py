@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
-from gekko_models.profile import FlightLimits
+from gekko_models.profile import MAX_SPEED_MPS, FlightLimits
 from gekko_models.validation import finite_number, positive
 
 from paper_repro.errors import InputError
@@ -42,7 +42,9 @@ ARRIVALS = ("takeoff", "transit", "descent")   # legs that end at a waypoint: th
 class Firmware:
     """An autopilot firmware: its MAV_AUTOPILOT number (QGC's ``firmwareType``), its return altitude parameter with
     that parameter's default, its vertical speeds of automatic missions, its limits of a mission leg's horizontal
-    speed and acceleration (:attr:`limits`, with the parameters that set them, ``limit_params``), and what it
+    speed and acceleration (:attr:`limits`, with the parameters that set them, ``limit_params``), how those
+    parameters are stored (``stack``: QGroundControl's name of the firmware; ``param_scale``: parameter units per
+    SI unit; ``rtl_param_type``: the MAV_PARAM_TYPE of ``rtl_param``, the limits being floats), and what it
     honours of a waypoint (module docstring): the acceptance radius, the yaw, and the hold to a step of
     ``hold_step_s`` (0: any hold)."""
     name: str
@@ -54,6 +56,9 @@ class Firmware:
     speed_max_mps: float
     accel_max_mps2: float
     limit_params: tuple[str, str, str, str]     # horizontal speed, acceleration, climb and descent speed
+    stack: str
+    param_scale: float
+    rtl_param_type: int
     honours_accept_radius: bool = True
     honours_yaw: bool = True
     hold_step_s: float = 0.0
@@ -72,12 +77,15 @@ class Firmware:
 # PX4: RTL_RETURN_ALT 30 m, MPC_Z_V_AUTO_UP / MPC_Z_V_AUTO_DN 3 / 1 m/s, MPC_XY_VEL_MAX 12 m/s, MPC_ACC_HOR 3 m/s^2;
 # ArduCopter: RTL_ALT 1500 cm, WPNAV_SPEED_UP / WPNAV_SPEED_DN 250 / 150 cm/s, WPNAV_SPEED 1000 cm/s, WPNAV_ACCEL
 # 250 cm/s^2 (docs/autopilot-parameters.md gives the sources, and the newer PX4 defaults RTL_RETURN_ALT 60 m and
-# MPC_Z_V_AUTO_DN 1.5 m/s, not adopted: the paper-mode plans stay as they were)
+# MPC_Z_V_AUTO_DN 1.5 m/s, not adopted: the paper-mode plans stay as they were). Parameter types: every PX4 one is
+# PARAM_DEFINE_FLOAT (9); ArduCopter 4.x's WPNAV_* are AP_Float (9) and RTL_ALT an AP_Int32 (6, cm; AP_Int16 in 3.x)
 FIRMWARES = {f.name: f for f in (
     Firmware("px4", 12, "RTL_RETURN_ALT", 30.0, 3.0, 1.0, 12.0, 3.0,
-             ("MPC_XY_VEL_MAX", "MPC_ACC_HOR", "MPC_Z_V_AUTO_UP", "MPC_Z_V_AUTO_DN")),
+             ("MPC_XY_VEL_MAX", "MPC_ACC_HOR", "MPC_Z_V_AUTO_UP", "MPC_Z_V_AUTO_DN"),
+             stack="PX4 Pro", param_scale=1.0, rtl_param_type=9),
     Firmware("ardupilot", 3, "RTL_ALT", 15.0, 2.5, 1.5, 10.0, 2.5,
              ("WPNAV_SPEED", "WPNAV_ACCEL", "WPNAV_SPEED_UP", "WPNAV_SPEED_DN"),
+             stack="ArduPilot", param_scale=100.0, rtl_param_type=6,
              honours_accept_radius=False, honours_yaw=False, hold_step_s=1.0))}
 
 
@@ -91,17 +99,27 @@ def _check_hold(hold_s: float) -> None:
         raise InputError(f"hold time (--hold): must be >= 0 s, got {hold_s!r}")
 
 
+def _check_limit(value: float | None, where: str, unit: str) -> None:
+    """A horizontal limit of :class:`MissionOptions`: None (the firmware's) or in (0, MAX_SPEED_MPS]."""
+    if value is not None and not 0 < finite_number(value, where) <= MAX_SPEED_MPS:
+        raise InputError(f"{where}: must be > 0 and at most {MAX_SPEED_MPS:g} {unit}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class MissionOptions:
     """How each mission flies its plots and ends (the ``paper-repro plan`` flag in brackets): the hold time at
     each plot in s [--hold], the acceptance radius in m [--accept-radius], the end action [--end], the firmware
-    [--firmware] and, for return-to-launch, the vehicle's return altitude above take-off in m [--rtl-alt]
-    (``None``: the firmware's default)."""
+    [--firmware], for return-to-launch the vehicle's return altitude above take-off in m [--rtl-alt], and the
+    vehicle's limits of a mission leg's horizontal speed in m/s [--max-speed] and acceleration in m/s^2
+    [--max-accel] (each ``None``: the firmware's default). The vehicle parameters these set are written by
+    ``export.params``."""
     hold_s: float = DEFAULT_HOLD_S
     accept_radius_m: float = DEFAULT_ACCEPT_RADIUS_M
     end: str = "rtl"
     firmware: str = "px4"
     rtl_alt_m: float | None = None
+    speed_max_mps: float | None = None
+    accel_max_mps2: float | None = None
 
     def __post_init__(self) -> None:
         _check_hold(self.hold_s)
@@ -113,11 +131,22 @@ class MissionOptions:
             if self.end != "rtl":
                 raise InputError("a return altitude (--rtl-alt) applies to the end action rtl, not to land")
             positive(self.rtl_alt_m, "return altitude (--rtl-alt)")
+        _check_limit(self.speed_max_mps, "horizontal speed limit (--max-speed)", "m/s")
+        _check_limit(self.accel_max_mps2, "horizontal acceleration limit (--max-accel)", "m/s^2")
 
     @property
     def return_alt_m(self) -> float:
         """The return-to-launch altitude above take-off the vehicle climbs to (m)."""
         return FIRMWARES[self.firmware].rtl_alt_m if self.rtl_alt_m is None else float(self.rtl_alt_m)
+
+    @property
+    def limits(self) -> FlightLimits:
+        """What the vehicle flies of a mission leg: these horizontal limits (or the firmware's) and the firmware's
+        vertical speeds of automatic missions."""
+        fw = FIRMWARES[self.firmware].limits
+        return FlightLimits(fw.speed_max_mps if self.speed_max_mps is None else float(self.speed_max_mps),
+                            fw.accel_max_mps2 if self.accel_max_mps2 is None else float(self.accel_max_mps2),
+                            fw.climb_max_mps, fw.descent_max_mps)
 
 
 @dataclass(frozen=True)
@@ -208,6 +237,14 @@ class LegSpeeds:
 def leg_speed(speed_mps: float | LegSpeeds, a: str, b: str) -> float:
     """The cruise speed of leg ``a`` -> ``b``: one V_k for every leg, or the leg's own."""
     return speed_mps.of(a, b) if isinstance(speed_mps, LegSpeeds) else float(speed_mps)
+
+
+def route_speeds(speed_mps: float | LegSpeeds, order: Sequence[str]) -> float | tuple[float, ...]:
+    """The cruise speeds along ``order`` (ids, start first): one V_k, or each leg's own in flight order (as
+    ``pipeline.trajectory.plan_trajectory`` takes them)."""
+    if not isinstance(speed_mps, LegSpeeds):
+        return float(speed_mps)
+    return tuple(speed_mps.of(a, b) for a, b in zip(order[:-1], order[1:]))
 
 
 def flown_legs(mission: MissionMap, plots: Sequence[str], autopilot: AutopilotProfile,

@@ -1,7 +1,8 @@
 """Module 3: straight legs (eq. 15) flown with the trapezoidal velocity profile of eq. 16-19.
 
 Each leg of length d starts and ends at rest; it lasts T = d / (V_k (1 - pt)), accelerates for tau = pt T at
-a = V_k / tau, cruises at V_k and brakes symmetrically (modelling notes section 4).
+a = V_k / tau, cruises at V_k and brakes symmetrically (modelling notes section 4). V_k is one speed for every
+leg, or each leg's own (a plan of per-leg optimal profiles): the same trapezoid at the leg's V.
 
 Eq. 17-19 as printed do not give a continuous position: eq. 17 omits the offset P(0); eq. 18 multiplies V_k
 by the absolute time t instead of the time since tau, so at t = tau it jumps from P(0) + a tau^2/2 to
@@ -56,8 +57,17 @@ class Trajectory:
 
     ids: tuple[str, ...]          # waypoints in flight order, start first
     points: np.ndarray            # (k + 1, 3)
-    speed: float                  # V_k
+    speed: float | tuple[float, ...]   # V_k, or each of the k legs' own
     pt: float
+
+    def __post_init__(self) -> None:
+        if np.ndim(self.speed) and len(self.speed) != len(self.points) - 1:
+            raise InputError(f"trajectory: {len(self.speed)} leg speeds for {len(self.points) - 1} legs")
+
+    @property
+    def speeds(self) -> np.ndarray:
+        """V of every leg (one V_k repeated: the same numbers, so the same trajectory)."""
+        return np.broadcast_to(np.asarray(self.speed, float), (len(self.points) - 1,))
 
     @property
     def lengths(self) -> np.ndarray:
@@ -66,7 +76,7 @@ class Trajectory:
     @property
     def durations(self) -> np.ndarray:
         """T of every leg (eq. 16-19)."""
-        return trapezoid_duration(self.lengths, self.speed, self.pt)
+        return trapezoid_duration(self.lengths, self.speeds, self.pt)
 
     @property
     def leg_starts(self) -> np.ndarray:
@@ -89,13 +99,13 @@ class Trajectory:
         starts, T, d = self.leg_starts, self.durations, self.lengths
         leg = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(T) - 1)
         tl = np.clip(t - starts[leg], 0.0, T[leg])
-        Tl, dl = T[leg], d[leg]
+        Tl, dl, V = T[leg], d[leg], self.speeds[leg]
         tau = self.pt * Tl
-        a = self.speed / tau
+        a = V / tau
         accel_phase, decel_phase = tl < tau, tl > Tl - tau
         s = np.where(accel_phase, 0.5 * a * tl**2,
-                     np.where(decel_phase, dl - 0.5 * a * (Tl - tl) ** 2, 0.5 * a * tau**2 + self.speed * (tl - tau)))
-        v = np.where(accel_phase, a * tl, np.where(decel_phase, a * (Tl - tl), self.speed))
+                     np.where(decel_phase, dl - 0.5 * a * (Tl - tl) ** 2, 0.5 * a * tau**2 + V * (tl - tau)))
+        v = np.where(accel_phase, a * tl, np.where(decel_phase, a * (Tl - tl), V))
         acc = np.where(accel_phase, a, np.where(decel_phase, -a, 0.0))
         u = (self.points[1:] - self.points[:-1]) / d[:, None]
         p0 = self.points[:-1][leg]
@@ -155,10 +165,13 @@ def shortest_route_s(mission: MissionMap, speed: float, pt: float, closed: bool 
     return float(trapezoid_duration(into[1:].sum() + (into[0] if closed else 0.0), speed, pt))
 
 
-def plan_trajectory(mission: MissionMap, order: Sequence[str], speed: float, pt: float = 0.3) -> Trajectory:
+def plan_trajectory(mission: MissionMap, order: Sequence[str], speed: float | Sequence[float],
+                    pt: float = 0.3) -> Trajectory:
     """Trapezoidal trajectory from the map's start through the plots in ``order`` (ids; the start may lead, and
-    a closed tour may end at the start)."""
-    FlightProfile(speed, pt)
+    a closed tour may end at the start) at ``speed``: V_k, or one speed per leg in flight order."""
+    per_leg = np.ndim(speed) > 0
+    for v in (speed if per_leg else (speed,)):
+        FlightProfile(v, pt)
     order = list(order)
     closed = len(order) > 1 and order[-1] == mission.start.id
     plots = mission.validate_order(order[:-1] if closed else order)
@@ -169,4 +182,5 @@ def plan_trajectory(mission: MissionMap, order: Sequence[str], speed: float, pt:
         if not mission.allowed(a, b):
             raise InputError(f"order: leg {a}->{b} is not allowed by the map's edges")
     points = np.array([mission.point(i).position for i in ids])
-    return Trajectory(ids=ids, points=points, speed=float(speed), pt=float(pt))
+    return Trajectory(ids=ids, points=points, speed=tuple(map(float, speed)) if per_leg else float(speed),
+                      pt=float(pt))

@@ -85,7 +85,7 @@ def trapezoid_figure(traj: Trajectory, leg: int, path: Path) -> Path:
     u = (traj.points[leg + 1] - p0) / traj.lengths[leg]
     s = traj.evaluate(np.linspace(t0, t1, 400))
     tl = s.t - t0
-    a = traj.speed / tau
+    a = traj.speeds[leg] / tau
     fig, axes = plt.subplots(3, 1, figsize=(6, 6), sharex=True)
     axes[0].plot(tl, (s.position - p0) @ u)
     axes[0].set_ylabel("distance (m)")
@@ -99,7 +99,7 @@ def trapezoid_figure(traj: Trajectory, leg: int, path: Path) -> Path:
             ax.axvline(x, color="grey", ls=":")
         ax.grid(alpha=0.3)
     axes[0].set_title(f"Leg {traj.ids[leg]} -> {traj.ids[leg + 1]}: {traj.lengths[leg]:.1f} m at "
-                      f"V_k = {traj.speed:g} m/s, tau = {tau:.2f} s, T = {T:.2f} s")
+                      f"V_k = {traj.speeds[leg]:g} m/s, tau = {tau:.2f} s, T = {T:.2f} s")
     return _save(fig, path)
 
 

@@ -80,8 +80,10 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None,
     return-to-launch climb, the flight back and the descent: ``route.legs``) and one Placemark per visited plot,
     named by its id: the plot's polygon on the ground (``outlines`` from ``field.read_field``: rings of
     (lat, lon)) when known, else its waypoint. ``sortie``: the plan's facts of this sortie, in the document's
-    description and ``ExtendedData`` (module docstring)."""
+    description and ``ExtendedData`` (module docstring). With per-leg speeds each plot's description gives the
+    speed of the leg to it, and the route's the speed of the leg back."""
     outlines = outlines or {}
+    per_leg = route.speed_mps is None
     mode, offset = altitude_reference(route)
     ET.register_namespace("", KML_NS)
 
@@ -126,6 +128,8 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None,
 
     line_pm = sub(doc, "Placemark")
     sub(line_pm, "name", "route")
+    if per_leg:
+        sub(line_pm, "description", f"back to take-off at {route.cruise_legs[-1].speed_mps:g} m/s")
     sub(line_pm, "styleUrl", "#route")
     line = sub(line_pm, "LineString")
     sub(line, "altitudeMode", mode)
@@ -138,7 +142,7 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None,
         pm = sub(folder, "Placemark")
         sub(pm, "name", leg.plot)
         sub(pm, "description", f"visit {k} of {len(visits)}, {leg.end_m[2]:g} m above take-off, "
-                               f"hold {leg.hold_s:g} s")
+                               f"hold {leg.hold_s:g} s" + (f", flown to at {leg.speed_mps:g} m/s" if per_leg else ""))
         sub(pm, "styleUrl", "#plot")
         rings = outlines.get(leg.plot)
         if rings:

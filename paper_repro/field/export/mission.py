@@ -11,6 +11,12 @@ Mission items, in order (MAVLink command numbers of common.xml):
 3. one waypoint (16) per plot: param1 the hold time, param2 the acceptance radius, param4 the yaw;
 4. return-to-launch (20, no position) or land (21) at the start point.
 
+Per-leg speeds (``autopilot.LegSpeeds``): instead of item 2, a change speed item with the leg's own speed before
+every waypoint and one with the return leg's before the end item. The speed is restated on every leg, changed or
+not: the portable use (docs/autopilot-parameters.md section 4), since a firmware may reset it (PX4 on re-entering
+Mission mode). PX4's return-to-launch flies back at its own ``MPC_XY_CRUISE``, not the return leg's speed the
+battery check flies (docs/autopilot-parameters.md section 1b): :meth:`MissionRoute.describe` says so.
+
 Hold. The planned trapezoidal legs come to rest at each plot and the next leg starts at once: the plan assumes no
 time at rest. The default hold, ``autopilot.DEFAULT_HOLD_S``, is what a camera needs to take a still of the plot;
 with an acceptance radius of ``autopilot.DEFAULT_ACCEPT_RADIUS_M`` the vehicle stops over the plot rather than
@@ -36,7 +42,7 @@ from typing import Iterable
 from gekko_models.validation import positive
 
 from paper_repro.errors import InputError
-from paper_repro.field.autopilot import FIRMWARES, AutopilotProfile, FlownLeg, MissionOptions, flown_legs
+from paper_repro.field.autopilot import FIRMWARES, AutopilotProfile, FlownLeg, LegSpeeds, MissionOptions, flown_legs
 from paper_repro.field.geodesy import geodetic_from_local, require_origin
 from paper_repro.pipeline.map import MissionMap, Origin
 
@@ -59,16 +65,28 @@ class MissionItem:
 @dataclass(frozen=True)
 class MissionRoute:
     """A mission as the autopilot flies it: the map's origin (of the legs' local frame), home (lat, lon, alt above
-    sea level), the mission items after it, the plots in order, the planned cruise speed, the options, and the
-    legs flown (module docstring)."""
+    sea level), the mission items after it, the plots in order, the planned cruise speed (``None``: each leg flies
+    its own, the ``speed_mps`` of its transit and return legs), the options, and the legs flown (module
+    docstring)."""
     name: str
     origin: Origin
     home: tuple[float, float, float]
     items: tuple[MissionItem, ...]
     plots: tuple[str, ...]
-    speed_mps: float
+    speed_mps: float | None
     options: MissionOptions
     legs: tuple[FlownLeg, ...]
+
+    @property
+    def cruise_legs(self) -> tuple[FlownLeg, ...]:
+        """The legs flown at a planned cruise speed: to each plot, then back to the take-off point."""
+        return tuple(leg for leg in self.legs if leg.kind in ("transit", "return"))
+
+    @property
+    def speed_range_mps(self) -> tuple[float, float]:
+        """(slowest, fastest) cruise speed of the legs (m/s)."""
+        speeds = [leg.speed_mps for leg in self.cruise_legs]
+        return min(speeds), max(speeds)
 
     @property
     def takeoff_alt_m(self) -> float:
@@ -85,24 +103,36 @@ class MissionRoute:
         o, fw = self.options, FIRMWARES[self.options.firmware]
         end = ("land at the take-off point" if o.end == "land" else
                f"return to launch at {self.return_alt_m:g} m above take-off ({fw.rtl_param} {o.return_alt_m:g} m)")
+        if self.speed_mps is None:
+            slow, fast = self.speed_range_mps
+            speed = f"per-leg speeds {slow:g}-{fast:g} m/s (a DO_CHANGE_SPEED per leg)"
+            if o.end == "rtl" and o.firmware == "px4":
+                end += (f", flown back at PX4's MPC_XY_CRUISE, not the planned {self.cruise_legs[-1].speed_mps:g} "
+                        "m/s")
+        else:
+            speed = f"{self.speed_mps:g} m/s (DO_CHANGE_SPEED)"
         hold = self.legs[1].hold_s
         ignored = [what for what, honoured in (("acceptance radius", fw.honours_accept_radius),
                                                ("yaw", fw.honours_yaw)) if not honoured]
-        return (f"{self.speed_mps:g} m/s (DO_CHANGE_SPEED), hold {o.hold_s:g} s"
+        return (f"{speed}, hold {o.hold_s:g} s"
                 f"{'' if hold == o.hold_s else f' (flown {hold:g} s)'} and "
                 f"acceptance radius {o.accept_radius_m:g} m at each plot, take-off to {self.takeoff_alt_m:g} m, "
                 f"{end}; firmware {o.firmware}"
                 + (f" (ignores the waypoints' {' and '.join(ignored)})" if ignored else ""))
 
     def to_dict(self) -> dict:
-        """The mission for a JSON summary: how it flies and where (each waypoint's lat, lon and height above
-        take-off)."""
+        """The mission for a JSON summary: how it flies and where (each waypoint's lat, lon, height above take-off
+        and the speed of the leg to it). ``speed_mps`` is the one cruise speed, null when each leg flies its own
+        (``speed_range_mps`` then gives the slowest and the fastest); ``return_speed_mps``: the leg back."""
         o = self.options
-        return {"home": list(self.home), "speed_mps": self.speed_mps, "hold_s": o.hold_s,
+        legs = self.cruise_legs
+        waypoints = [it for it in self.items if it.command == CMD_WAYPOINT]
+        return {"home": list(self.home), "speed_mps": self.speed_mps, "speed_range_mps": list(self.speed_range_mps),
+                "return_speed_mps": legs[-1].speed_mps, "hold_s": o.hold_s,
                 "accept_radius_m": o.accept_radius_m, "firmware": o.firmware, "end": o.end,
                 "takeoff_alt_m": self.takeoff_alt_m, "return_alt_m": self.return_alt_m,
-                "waypoints": [{"plot": it.plot, "lat": it.lat, "lon": it.lon, "alt_m": it.alt, "yaw_deg": it.params[3]}
-                              for it in self.items if it.command == CMD_WAYPOINT]}
+                "waypoints": [{"plot": it.plot, "lat": it.lat, "lon": it.lon, "alt_m": it.alt, "yaw_deg": it.params[3],
+                               "speed_mps": leg.speed_mps} for it, leg in zip(waypoints, legs)]}
 
 
 def _plot_order(mission: MissionMap, order: Iterable[str] | None) -> tuple[str, ...]:
@@ -126,25 +156,36 @@ def _heading(a: tuple[float, float, float], b: tuple[float, float, float], previ
     return round(math.degrees(math.atan2(dx, dy)) % 360.0, 2) % 360.0
 
 
-def build_route(mission: MissionMap, order: Iterable[str] | None = None, *, speed: float,
+def _change_speed(speed_mps: float) -> MissionItem:
+    """The change speed item of the module docstring: ground speed ``speed_mps``, throttle unchanged."""
+    return MissionItem(CMD_CHANGE_SPEED, FRAME_MISSION, (SPEED_TYPE_GROUND, speed_mps, THROTTLE_UNCHANGED, 0.0),
+                       0.0, 0.0, 0.0)
+
+
+def build_route(mission: MissionMap, order: Iterable[str] | None = None, *, speed: float | LegSpeeds,
                 options: MissionOptions = MissionOptions(), height: float | None = None) -> MissionRoute:
-    """The mission of the module docstring over the plots of ``order`` flown at ``speed`` (the planned V_k, m/s).
+    """The mission of the module docstring over the plots of ``order`` flown at ``speed``: the planned V_k (m/s),
+    or each leg's own (:class:`LegSpeeds`, a change speed item per leg).
 
     ``height`` (m above the take-off point) sets every altitude; ``None`` keeps each point's own ``z``."""
     origin = require_origin(mission)
-    v = positive(speed, "cruise speed")
+    per_leg = isinstance(speed, LegSpeeds)
+    v = None if per_leg else positive(speed, "cruise speed")
     h = None if height is None else positive(height, "flight height")
     plots = _plot_order(mission, order)
     start = mission.start
-    legs = flown_legs(mission, plots, AutopilotProfile.from_mission(options), v, h)
+    legs = flown_legs(mission, plots, AutopilotProfile.from_mission(options), speed if per_leg else v, h)
     takeoff_alt = legs[0].end_m[2]
     lat0, lon0, alt0 = (float(c) for c in geodetic_from_local(origin, start.x, start.y, 0.0))
 
     yaw = _heading(legs[0].end_m, legs[1].end_m, 0.0)
-    items = [MissionItem(CMD_TAKEOFF, FRAME_RELATIVE_ALT, (0.0, 0.0, 0.0, yaw), lat0, lon0, takeoff_alt),
-             MissionItem(CMD_CHANGE_SPEED, FRAME_MISSION, (SPEED_TYPE_GROUND, v, THROTTLE_UNCHANGED, 0.0),
-                         0.0, 0.0, 0.0)]
+    items = [MissionItem(CMD_TAKEOFF, FRAME_RELATIVE_ALT, (0.0, 0.0, 0.0, yaw), lat0, lon0, takeoff_alt)]
+    if not per_leg:
+        items.append(_change_speed(v))
     for leg in legs:
+        if per_leg and leg.kind in ("transit", "return"):
+            # a speed <= 0 would not be flown as planned: PX4 resets to MPC_XY_CRUISE, ArduCopter keeps the last
+            items.append(_change_speed(positive(leg.speed_mps, f"cruise speed of the leg to {leg.plot or start.id}")))
         if leg.kind == "transit":
             yaw = _heading(leg.start_m, leg.end_m, yaw)
             lat, lon, _ = geodetic_from_local(origin, *leg.end_m)

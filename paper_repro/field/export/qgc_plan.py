@@ -20,10 +20,11 @@ ALTITUDE_MODE_RELATIVE = 1      # QGroundControlQmlGlobal::AltitudeModeRelative 
 
 
 def plan_dict(route: MissionRoute, hover_speed: float | None = None) -> dict:
-    """The QGroundControl plan of ``route`` (modelling notes section 9). ``cruiseSpeed`` is the route's speed and
-    ``hoverSpeed`` (multirotor time estimates) defaults to it: both only feed QGC's time estimates; the vehicle
-    flies the speed of the route's DO_CHANGE_SPEED item. Every parameter is a finite number (no null)."""
-    v = route.speed_mps
+    """The QGroundControl plan of ``route`` (modelling notes section 9). ``cruiseSpeed`` is the route's speed (per-leg
+    speeds: the first leg's) and ``hoverSpeed`` (multirotor time estimates) defaults to it: both only feed QGC's
+    time estimates; the vehicle flies the speed of the route's DO_CHANGE_SPEED items. Every parameter is a finite
+    number (no null)."""
+    v = route.cruise_legs[0].speed_mps if route.speed_mps is None else route.speed_mps
     hv = v if hover_speed is None else positive(hover_speed, "hover speed")
     items = []
     for k, it in enumerate(route.items, start=1):
