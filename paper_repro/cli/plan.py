@@ -5,8 +5,9 @@ Sorties in the exports: with one sortie, each ``--export FILE`` is written as gi
 not written but one file per sortie, ``STEM-sortie1.EXT``, ``STEM-sortie2.EXT``, ... (flight order), each a
 complete mission (take-off, its plots, return-to-launch or land) flown on one pack, since autopilots end a
 mission at landing. A map page (``--export plan.html``) is one self-contained file for the whole plan: every
-sortie's route, energy, time and SoC along the way, readable offline. Every output is checked before any is
-written.
+sortie's route, energy, time and SoC along the way, readable offline; so is a parameter file (``--export
+plan.params``): the vehicle parameters the missions assume (speed and acceleration limits, vertical speeds,
+return altitude), to load in QGroundControl. Every output is checked before any is written.
 """
 from __future__ import annotations
 
@@ -91,7 +92,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"%(default)g); a flight takes at most {max_steps():.2g} steps (the memory available)")
     p.add_argument("--export", action="append", default=[], metavar="FILE",
                    help=f"mission file ({', '.join(FORMATS)}); repeatable; several sorties: FILE-sortieN "
-                        "(a .html map page is one file for the whole plan)")
+                        "(a .html map page and a .params parameter file are one file for the whole plan)")
     p.add_argument("--dt", type=float, default=EXPORT_DT,
                    help=f"sampling step of .csv exports in s (default {EXPORT_DT:g}); at most {max_samples():.2g} "
                         "samples (the memory available)")
@@ -110,6 +111,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="return altitude above take-off that --end rtl climbs to, in m: set it to the vehicle's "
                         f"{' / '.join(f.rtl_param for f in FIRMWARES.values())} (default by --firmware: "
                         + ", ".join(f"{f.name} {f.rtl_alt_m:g}" for f in FIRMWARES.values()) + ")")
+    for flag, metavar, what, index, attr in (
+            ("--max-speed", "M/S", "horizontal speed limit of a mission leg, in m/s", 0, "speed_max_mps"),
+            ("--max-accel", "M/S2", "horizontal acceleration limit, in m/s^2", 1, "accel_max_mps2")):
+        p.add_argument(flag, type=float, default=None, metavar=metavar,
+                       help=f"the vehicle's {what}: set it to the vehicle's "
+                            + " / ".join(f.limit_params[index] for f in FIRMWARES.values())
+                            + " (a .params export writes it; default by --firmware: "
+                            + ", ".join(f"{f.name} {getattr(f, attr):g}" for f in FIRMWARES.values()) + ")")
     p.add_argument("--json", action="store_true", help="print the plan as one JSON object")
     p.set_defaults(func=run)
 
@@ -135,7 +144,8 @@ def _takeoff(text: str | None) -> tuple[float, ...] | None:
 
 def _options(args: argparse.Namespace) -> PlanOptions:
     """The plan's options of the flags (PlanOptions checks them); the sweep's lists are read only with --pareto."""
-    mission = MissionOptions(args.hold, args.accept_radius, args.end, args.firmware, args.rtl_alt)
+    mission = MissionOptions(args.hold, args.accept_radius, args.end, args.firmware, args.rtl_alt, args.max_speed,
+                             args.max_accel)
     return PlanOptions(
         field=Path(args.field), takeoff=_takeoff(args.takeoff), height_m=args.height, speed_mps=args.speed,
         battery=Path(args.battery), capacity_Ah=args.capacity, soc0=args.battery_soc, reserve=args.reserve,

@@ -6,7 +6,8 @@ the JSON summary) out. The plan itself is :func:`sorties.plan_field`'s, or the p
 
 Mission files of a plan with several sorties: ``STEM-sortie1.EXT``, ``STEM-sortie2.EXT``, ... (flight order)
 instead of the file named, each a complete mission flown on one pack (:func:`export_paths`); a map page
-(``.html``, ``export.PLAN_FORMATS``) is one file showing every sortie. Every output path is checked before any
+(``.html``) and a parameter file (``.params``), the ``export.PLAN_FORMATS``, are one file for the whole plan: every
+sortie on the map, the vehicle parameters every sortie assumes. Every output path is checked before any
 work (:func:`check_export_paths`; a field's name picks only a safe file name, :func:`pareto_plot_path`), every
 file's content is built before any is written, and all are written together (``fileio.output_batch``).
 """
@@ -23,9 +24,10 @@ from gekko_models import FlightProfile, LegSettings, Vehicle
 from gekko_models.validation import positive
 
 from paper_repro import config
-from paper_repro.field.autopilot import AutopilotProfile, MissionOptions
+from paper_repro.field.autopilot import AutopilotProfile, MissionOptions, route_speeds
 from paper_repro.field.defaults import PLAN_DEFAULTS
-from paper_repro.field.export import FORMATS, PLAN_FORMATS, MissionRoute, SortieNote, build_route, export_mission
+from paper_repro.field.export import (FORMATS, PLAN_FORMATS, MissionRoute, SortieNote, build_route, export_mission,
+                                      params_text)
 from paper_repro.field.geodesy import require_origin
 from paper_repro.field.pareto import Objective, ParetoSweep, parse_objective, plot_front, sweep
 from paper_repro.field.sorties import FieldPlan, FlightSpec, plan_field
@@ -240,7 +242,7 @@ class PlanOptions:
             raise InputError(f"--{exc}") from None
         with stage("load"):
             field = self.source().load()
-        if self.exports.files:
+        if any(f.suffix.lower() != ".params" for f in self.exports.files):     # a parameter file has no place
             require_origin(field.mission)
         pareto = None if self.pareto_speeds is None else ParetoRequest(
             speeds=self.pareto_speeds, pts=self.pareto_pts, objective=parse_objective(self.objective),
@@ -312,15 +314,16 @@ class PlanResult:
 
 
 def sortie_missions(field: Field, fp: FieldPlan, options: MissionOptions) -> tuple[MissionRoute, ...]:
-    """Each sortie's mission (``export.build_route`` at the plan's speed); none for a map without an origin."""
+    """Each sortie's mission (``export.build_route`` at the plan's speeds); none for a map without an origin."""
     if field.mission.origin is None:
         return ()
-    return tuple(build_route(field.mission, s.order, speed=fp.settings.speed, options=options)
+    return tuple(build_route(field.mission, s.order, speed=fp.spec.speeds, options=options)
                  for s in fp.plan.sorties)
 
 
 def export_paths(files: Sequence[Path], sorties: int) -> list[tuple[Path, int]]:
-    """(path, sortie index) of every mission file to write (module docstring; map pages are not among them)."""
+    """(path, sortie index) of every mission file to write (module docstring; the files of the whole plan are not
+    among them)."""
     out = []
     for path in files:
         if path.suffix.lower() in PLAN_FORMATS:
@@ -330,7 +333,10 @@ def export_paths(files: Sequence[Path], sorties: int) -> list[tuple[Path, int]]:
     return out
 
 
-def _map_page(field: Field, fp: FieldPlan) -> str:
+def _plan_file(path: Path, field: Field, fp: FieldPlan, exports: Exports) -> str:
+    """The text of a file of the whole plan (``export.PLAN_FORMATS``): the map page or the parameter file."""
+    if path.suffix.lower() == ".params":
+        return params_text(exports.mission, field.mission.name)
     from paper_repro.field.export.html_map import map_page   # folium takes about 0.4 s to import: only when used
     return map_page(field, fp)
 
@@ -379,21 +385,23 @@ def write_exports(field: Field, fp: FieldPlan, exports: Exports) -> list[str]:
 
 
 def _write_exports(field: Field, fp: FieldPlan, exports: Exports) -> list[str]:
-    mission, sorties = field.mission, fp.plan.sorties
+    mission, sorties, speeds = field.mission, fp.plan.sorties, fp.spec.speeds
     jobs = []
     for path, k in export_paths(exports.files, len(sorties)):
         order = sorties[k].order
         traj = None
         if path.suffix.lower() == ".csv":
-            traj = plan_trajectory(mission, order, fp.settings.speed, fp.settings.pt).sample(exports.dt_s).to_frame()
+            traj = plan_trajectory(mission, order, route_speeds(speeds, order),
+                                   fp.settings.pt).sample(exports.dt_s).to_frame()
         else:
-            build_route(mission, order, speed=fp.settings.speed, options=exports.mission)
+            build_route(mission, order, speed=speeds, options=exports.mission)
         jobs.append((path, k, traj))
-    pages = [(path, _map_page(field, fp)) for path in exports.files if path.suffix.lower() in PLAN_FORMATS]
+    pages = [(path, _plan_file(path, field, fp, exports)) for path in exports.files
+             if path.suffix.lower() in PLAN_FORMATS]
     with output_batch():        # all the files or none (fileio.output_batch)
         for path, k, traj in jobs:
             order = sorties[k].order
-            export_mission(path, mission, order, speed=fp.settings.speed, options=exports.mission,
+            export_mission(path, mission, order, speed=speeds, options=exports.mission,
                            outlines=field.outlines, trajectory=traj,
                            sortie=SortieNote.of(sorties[k], k + 1, len(sorties), fp.spec.battery))
         for path, text in pages:

@@ -121,7 +121,8 @@ def _used(request, dest: str):
             "battery_soc": request.soc0, "reserve": spec.reserve, "neighbours": request.neighbours,
             "method": request.method, "sim_dt": spec.sim_dt, "dt": exports.dt_s, "hold": mission.hold_s,
             "accept_radius": mission.accept_radius_m, "end": mission.end, "firmware": mission.firmware,
-            "rtl_alt": mission.return_alt_m, "return_to_start": True, "sorties": request.sorties,
+            "rtl_alt": mission.return_alt_m, "max_speed": mission.limits.speed_max_mps,
+            "max_accel": mission.limits.accel_max_mps2, "return_to_start": True, "sorties": request.sorties,
             "leg_costs": request.leg_costs, "merge_legs": request.merge_m}[dest]
 
 
@@ -151,7 +152,8 @@ def test_plan_help_defaults_are_what_it_flies(request_of):
             assert action.default in (None, False, [], True), f"plan {flag}: --help does not say its default"
             continue
         checked.add(action.dest)
-    assert {"speed", "height", "params", "battery", "hold", "accept_radius", "rtl_alt", "end", "firmware"} <= checked
+    assert {"speed", "height", "params", "battery", "hold", "accept_radius", "rtl_alt", "max_speed", "max_accel", "end",
+            "firmware"} <= checked
     assert plain.pareto is None and plain.spec.settings.speed == PLAN_DEFAULTS.speed_mps
 
 
@@ -162,6 +164,7 @@ def test_plan_help_defaults_are_what_it_flies(request_of):
     (["--rtl-alt", "-5"], "--rtl-alt"), (["--end", "land", "--rtl-alt", "20"], "--rtl-alt"),
     (["--height", "0"], "--height"), (["--reserve", "1"], "--reserve"), (["--battery-soc", "0"], "--battery-soc"),
     (["--dt", "0"], "--dt"), (["--neighbours", "-1"], "--neighbours"), (["--takeoff", "4.3,x"], "--takeoff"),
+    *[([flag, bad], flag) for flag in ("--max-speed", "--max-accel") for bad in ("0", "-1", "nan", "inf", "1e9")],
 ])
 def test_plan_errors_name_the_flag(cli, assert_input_error, tmp_path, argv, flag):
     out = tmp_path / "x.plan"

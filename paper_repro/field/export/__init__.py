@@ -1,9 +1,10 @@
 """Mission files autopilot and GIS users load (modelling notes section 9), one module per format: QGroundControl
 ``.plan`` (``qgc_plan``), MAVLink ``QGC WPL 110`` ``.waypoints`` (``wpl``), Google Earth ``.kml`` (``kml``) and
 the sampled trajectory as ``.csv`` with lat/lon/alt (``trajectory_csv``). The first three write the flown
-sequence of ``mission.build_route``; :func:`export_mission` picks the format by the file's suffix. The map page
-``.html`` shows a whole plan, all its sorties, so it is one of the ``PLAN_FORMATS``, written by
-``html_map.write_map_page`` instead (not imported here: folium takes about 0.4 s to import).
+sequence of ``mission.build_route``; :func:`export_mission` picks the format by the file's suffix. The
+``PLAN_FORMATS`` are one file for a whole plan, not one per sortie: the map page ``.html`` shows all its sorties
+(``html_map.write_map_page``, not imported here: folium takes about 0.4 s to import), and the QGroundControl
+parameter file ``.params`` holds the vehicle parameters every sortie assumes (``params.write_params``).
 """
 from __future__ import annotations
 
@@ -15,41 +16,44 @@ import pandas as pd
 from gekko_models.validation import positive
 
 from paper_repro.errors import InputError
-from paper_repro.field.autopilot import MissionOptions
+from paper_repro.field.autopilot import LegSpeeds, MissionOptions
 from paper_repro.field.export.kml import KML_NS, SortieNote, kml_tree, write_kml
 from paper_repro.field.export.mission import MissionItem, MissionRoute, build_route
+from paper_repro.field.export.params import VehicleParam, params_text, vehicle_params, write_params
 from paper_repro.field.export.qgc_plan import plan_dict, write_plan
 from paper_repro.field.export.trajectory_csv import trajectory_geodetic, write_trajectory_csv
 from paper_repro.field.export.wpl import wpl_text, write_waypoints
 from paper_repro.pipeline.map import MissionMap
 
 FORMATS = {".plan": "QGroundControl plan", ".waypoints": "QGC WPL 110", ".kml": "KML", ".csv": "trajectory CSV",
-           ".html": "map page"}
-PLAN_FORMATS = (".html",)      # one file for the whole plan, not one per sortie
+           ".html": "map page", ".params": "QGroundControl parameter file"}
+PLAN_FORMATS = (".html", ".params")      # one file for the whole plan, not one per sortie
 
-__all__ = ["FORMATS", "KML_NS", "PLAN_FORMATS", "MissionItem", "MissionRoute", "SortieNote", "build_route",
-           "export_mission", "kml_tree", "plan_dict", "trajectory_geodetic", "wpl_text", "write_kml", "write_plan",
-           "write_trajectory_csv", "write_waypoints"]
+__all__ = ["FORMATS", "KML_NS", "PLAN_FORMATS", "MissionItem", "MissionRoute", "SortieNote", "VehicleParam",
+           "build_route", "export_mission", "kml_tree", "params_text", "plan_dict", "trajectory_geodetic",
+           "vehicle_params", "wpl_text", "write_kml", "write_params", "write_plan", "write_trajectory_csv",
+           "write_waypoints"]
 
 
 def export_mission(path: str | Path, mission: MissionMap, order: Iterable[str] | None = None, *,
-                   speed: float, options: MissionOptions = MissionOptions(), height: float | None = None,
-                   hover_speed: float | None = None,
+                   speed: float | LegSpeeds, options: MissionOptions = MissionOptions(),
+                   height: float | None = None, hover_speed: float | None = None,
                    outlines: Mapping[str, Sequence[Sequence[tuple[float, float]]]] | None = None,
                    trajectory: pd.DataFrame | None = None, sortie: SortieNote | None = None) -> Path:
     """Write one mission file, the format chosen by the suffix: ``.plan`` (QGroundControl), ``.waypoints``
     (QGC WPL 110), ``.kml`` (Google Earth) or ``.csv`` (``trajectory`` with lat/lon/alt); the first three fly
-    ``order`` at ``speed`` as ``options`` say (``mission.build_route``); a ``.kml`` states ``sortie``'s pack,
-    SoC, energy and time when given. Everything is checked before anything is written, so bad input leaves no
-    file."""
+    ``order`` at ``speed`` (V_k, or each leg's own) as ``options`` say (``mission.build_route``); a ``.kml``
+    states ``sortie``'s pack, SoC, energy and time when given. Everything is checked before anything is written,
+    so bad input leaves no file."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in FORMATS:
         raise InputError(f"{path}: unknown mission format '{path.suffix}' (use {', '.join(FORMATS)})")
     if suffix in PLAN_FORMATS:
-        raise InputError(f"{path}: a {FORMATS[suffix]} shows a whole plan, not one mission "
-                         "(html_map.write_map_page writes it)")
-    positive(speed, "cruise speed")     # checked for every format, so a bad call fails the same way
+        raise InputError(f"{path}: a {FORMATS[suffix]} is one file for a whole plan, not for one mission "
+                         "(plan.write_exports writes it)")
+    if not isinstance(speed, LegSpeeds):
+        positive(speed, "cruise speed")     # checked for every format, so a bad call fails the same way
     if suffix == ".csv":
         if trajectory is None:
             raise InputError(f"{path}: a .csv export needs the sampled trajectory")
