@@ -46,8 +46,8 @@ from pymavlink import mavwp
 from pymavlink.dialects.v20 import common as mavlink2
 
 from paper_repro.config import FIELDS_DIR
-from paper_repro.field.autopilot import FIRMWARES, MissionOptions
-from paper_repro.field.export import export_mission
+from paper_repro.field.autopilot import FIRMWARES, LegSpeeds, MissionOptions
+from paper_repro.field.export import build_route, export_mission
 from paper_repro.field.geodesy import geodetic_points
 from paper_repro.field.sources import read_field
 
@@ -312,8 +312,9 @@ def _validate_keys(obj: dict, rules: list[tuple[str, str, bool]], where: str) ->
             assert got == kind or (got == "Null" and kind == "Double"), f"{where}: {key} is {got}, not {kind}"
 
 
-def test_plan_follows_qgroundcontrols_load_rules(case):
-    plan = json.loads(case.files["plan"].read_text(encoding="utf-8"))
+def _qgc_loads(plan: dict, firmware: str) -> list[float]:
+    """QGroundControl's load rules (module docstring) checked on a ``.plan``'s JSON; the speeds of its change-speed
+    items (``MissionItem::specifiedFlightSpeed``), in order."""
     # PlanMasterController::_loadPlanJson -> JsonHelper::validateExternalQGCJsonFile(json, "Plan", 1, 1)
     _validate_keys(plan, [("groundStation", "String", True), ("fileType", "String", True),
                           ("version", "Double", True)], "plan")
@@ -332,8 +333,7 @@ def test_plan_follows_qgroundcontrols_load_rules(case):
                              ("cruiseSpeed", "Double", False), ("hoverSpeed", "Double", False)], "mission")
     home = mission["plannedHomePosition"]
     assert len(home) == 3 and all(_json_type(v) == "Double" for v in home)     # loadGeoCoordinate, with altitude
-    assert mission["firmwareType"] == FIRMWARES[case.options.firmware].autopilot and mission["vehicleType"] == 2
-    assert mission["cruiseSpeed"] == V_K
+    assert mission["firmwareType"] == FIRMWARES[firmware].autopilot and mission["vehicleType"] == 2
     for k, item in enumerate(mission["items"]):
         where = f"items[{k}]"
         assert _json_type(item) == "Object", where
@@ -355,9 +355,14 @@ def test_plan_follows_qgroundcontrols_load_rules(case):
             assert item["Altitude"] == item["params"][6], where
         else:
             assert item["frame"] == 2, where                                      # no position: MAV_FRAME_MISSION
-    # MissionItem::specifiedFlightSpeed: the change-speed item QGC shows as the mission's speed
-    speeds = [it["params"][1] for it in mission["items"] if it["command"] == 178 and it["params"][1] > 0]
-    assert speeds == [V_K]
+    # MissionItem::specifiedFlightSpeed: a change-speed item with a speed > 0 sets the speed from there on
+    return [it["params"][1] for it in mission["items"] if it["command"] == 178 and it["params"][1] > 0]
+
+
+def test_plan_follows_qgroundcontrols_load_rules(case):
+    plan = json.loads(case.files["plan"].read_text(encoding="utf-8"))
+    assert _qgc_loads(plan, case.options.firmware) == [V_K]      # the one item QGC shows as the mission's speed
+    assert plan["mission"]["cruiseSpeed"] == V_K
 
 
 def test_waypoints_follow_qgroundcontrols_text_rules(case):
@@ -369,3 +374,67 @@ def test_waypoints_follow_qgroundcontrols_text_rules(case):
         int(fields[0]), int(fields[1]), int(fields[2]), int(fields[3]), int(fields[11])
         [float(f) for f in fields[4:11]]
     assert math.isclose(float(lines[1].split("\t")[10]), case.mission.origin.alt)    # home: above sea level
+
+
+# --- per-leg speeds -------------------------------------------------------------------------------------------------
+
+LEG_SPEEDS = (2.78, 3.5, 12.0, 4.25, 6.0, 2.5, 7.75)     # m/s of the legs S -> 6 plots -> S, in flight order
+
+
+@pytest.fixture(scope="module", params=["px4-rtl", "ardupilot-land"])
+def per_leg(request, tmp_path_factory):
+    """The rice plots of ``case`` flown at LEG_SPEEDS: the files and the route they were written from."""
+    tmp = tmp_path_factory.mktemp(f"per-leg-{request.param}")
+    field = read_field(RICE, height=HEIGHT)
+    plots = ("B1-P01", "B1-P02", "B1-P03", "B2-P20", "B2-P19", "B3-P01")
+    order = (field.mission.start.id, *plots, field.mission.start.id)
+    speeds = LegSpeeds(tuple((a, b, v) for a, b, v in zip(order[:-1], order[1:], LEG_SPEEDS)))
+    firmware, end = request.param.split("-")
+    options = MissionOptions(hold_s=HOLD_S, accept_radius_m=RADIUS_M, end=end, firmware=firmware)
+    files = {ext: export_mission(tmp / f"{request.param}.{ext}", field.mission, plots, speed=speeds, options=options,
+                                 outlines=field.outlines) for ext in ("plan", "waypoints", "kml")}
+    return build_route(field.mission, plots, speed=speeds, options=options), files
+
+
+def _assert_a_speed_item_per_leg(items: list[tuple], route) -> None:
+    """``items``: (command, frame, p1, p2, p3, p4) after home, as a client read them: take-off, then before each
+    plot's waypoint a DO_CHANGE_SPEED at the speed of the leg flown to it, and one at the return leg's before the
+    end item."""
+    legs = route.cruise_legs
+    assert [leg.speed_mps for leg in legs] == list(LEG_SPEEDS)
+    end = 20 if route.options.end == "rtl" else 21
+    assert [it[0] for it in items] == [22] + [178, 16] * (len(legs) - 1) + [178, end]
+    for item, leg in zip(items[1::2], legs):
+        assert item[1] == 2 and item[2:6] == pytest.approx((1, leg.speed_mps, -1, 0), abs=1e-6), leg
+
+
+def test_per_leg_plan_follows_qgroundcontrols_load_rules(per_leg):
+    route, files = per_leg
+    plan = json.loads(files["plan"].read_text(encoding="utf-8"))
+    assert _qgc_loads(plan, route.options.firmware) == list(LEG_SPEEDS)
+    assert plan["mission"]["cruiseSpeed"] == LEG_SPEEDS[0]          # QGC's time estimate before the first item
+    _assert_a_speed_item_per_leg([(it["command"], it["frame"], *it["params"][:4]) for it in plan["mission"]["items"]],
+                                 route)
+
+
+def test_pymavlink_loads_the_per_leg_waypoints(per_leg):
+    route, files = per_leg
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(files["waypoints"])) == len(route.items) + 1
+    wps = [loader.wp(k) for k in range(1, loader.count())]
+    _assert_a_speed_item_per_leg([(w.command, w.frame, w.param1, w.param2, w.param3, w.param4) for w in wps], route)
+    plan = json.loads(files["plan"].read_text(encoding="utf-8"))["mission"]["items"]
+    np.testing.assert_allclose([[w.param1, w.param2, w.param3, w.param4, w.x, w.y, w.z] for w in wps],
+                               [p["params"] for p in plan], atol=1e-6)        # the same items as the .plan
+
+
+def test_fastkml_reads_each_legs_speed(per_leg):
+    route, files = per_leg
+    doc = fastkml.KML.parse(files["kml"]).features[0]
+    marks = {pm.name: pm for pm in _placemarks(doc)}
+    assert "per-leg speeds 2.5-12 m/s (a DO_CHANGE_SPEED per leg)" in doc.description
+    for plot, speed in zip(route.plots, LEG_SPEEDS):
+        assert marks[plot].description.endswith(f", flown to at {speed:g} m/s"), plot
+    assert marks["route"].description == f"back to take-off at {LEG_SPEEDS[-1]:g} m/s"
+    # PX4's RTL flies back at its own MPC_XY_CRUISE: said where the pilot reads it
+    assert ("MPC_XY_CRUISE" in doc.description) == (route.options.firmware == "px4" and route.options.end == "rtl")

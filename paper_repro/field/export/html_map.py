@@ -11,7 +11,8 @@ that without a network nothing is requested and nothing is missing.
 The SoC along the way is the full simulation that verified the sortie (``FlightSpec.fly``: the closed-loop
 flight and the battery, from the sortie's start SoC), flown again here since the plan keeps only its end values.
 Every route line is drawn from the take-off point (the H marker), through the sortie's plots in flight order, back
-to it (``tests/field/test_map_page.py`` checks this in the page's script and on screen). Element ids are numbered
+to it (``tests/field/test_map_page.py`` checks this in the page's script and on screen). A plan flown at per-leg
+speeds gives their range in the route's tooltip and each leg's speed in the tooltip of its arrow. Element ids are numbered
 in page order instead of branca's random ones, so the same plan always writes the same page.
 """
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy as np
 from branca.element import Element
 from folium.template import Template
 
+from paper_repro.field.autopilot import LegSpeeds, route_speeds
 from paper_repro.field.geodesy import geodetic_points
 from paper_repro.field.sorties import FieldPlan, Sortie
 from paper_repro.field.sources import Field
@@ -217,6 +219,14 @@ def soc_chart(track: SortieTrack, reserve: float, width: int = 300, height: int 
     return "".join(parts)
 
 
+def _speed(speeds: float | LegSpeeds) -> str:
+    """The plan's cruise speed: V_k, or the range of the legs' own."""
+    if not isinstance(speeds, LegSpeeds):
+        return f"{speeds:g} m/s"
+    values = [v for _, _, v in speeds.table]
+    return f"per leg, {min(values):g}-{max(values):g} m/s"
+
+
 def _panel(name: str, fp: FieldPlan, tracks: Sequence[SortieTrack]) -> str:
     plan, spec = fp.plan, fp.spec
     plots = sum(len(t.sortie.plots) for t in tracks)
@@ -224,7 +234,7 @@ def _panel(name: str, fp: FieldPlan, tracks: Sequence[SortieTrack]) -> str:
                                        f" (the {100 * plan.soc0:.0f} % pack is replaced before sortie 1)")
     rows = [("flight energy", _energy(plan.energy_J)), ("flight time", _duration(plan.duration_s)),
             ("battery swaps", swaps), ("pack", f"{html.escape(spec.battery.name)}, {spec.battery.capacity_Ah:g} Ah"),
-            ("cruise speed", f"{fp.settings.speed:g} m/s"),
+            ("cruise speed", _speed(fp.spec.speeds)),
             ("energy model", html.escape(fp.spec.vehicle.energy_model.name)),
             ("reserve", f"{100 * plan.reserve:g} % SoC")]
     out = [f'<div id="plan-panel"><h1>{html.escape(name)}</h1>',
@@ -311,18 +321,24 @@ def map_page(field: Field, fp: FieldPlan) -> str:
                                                   class_name="plot-label")).add_to(plots)
     m.add_child(_LabelZoom(label_min_zoom(mission, mission.plot_ids, start[0])))
 
+    per_leg = isinstance(fp.spec.speeds, LegSpeeds)
     for t in tracks:
         s = t.sortie
         group = folium.FeatureGroup(name=f'<span style="color:{t.colour}">&#9632;</span> Sortie {t.number} '
                                          f'({len(s.plots)} plots)').add_to(m)
         tip = (f"Sortie {t.number}: {len(s.plots)} plots, {_energy(s.energy_J)}, {_duration(s.duration_s)}, "
                f"SoC {100 * s.start_soc:.0f} % &rarr; {100 * s.end_soc:.1f} %")
+        speeds = route_speeds(fp.spec.speeds, s.order) if per_leg else None
+        if per_leg:
+            tip += f"<br>legs at {min(speeds):g}-{max(speeds):g} m/s (each leg's on its arrow)"
         folium.PolyLine(t.path, color=t.colour, weight=3, opacity=0.9, class_name=f"sortie-route sortie-{t.number}",
                         tooltip=tip).add_to(group)
-        for a, b in zip(t.path[:-1], t.path[1:]):
+        for k, (a, b) in enumerate(zip(t.path[:-1], t.path[1:])):
             if a != b:
                 mid = ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
-                folium.Marker(mid, icon=_arrow(t.colour, _bearing_deg(a, b), t.number)).add_to(group)
+                leg = (f"{html.escape(s.order[k])} &rarr; {html.escape(s.order[k + 1])}: {speeds[k]:g} m/s"
+                       if per_leg else None)
+                folium.Marker(mid, icon=_arrow(t.colour, _bearing_deg(a, b), t.number), tooltip=leg).add_to(group)
 
     folium.Marker(start, icon=folium.DivIcon(
         html=('<svg width="22" height="22" viewBox="-11 -11 22 22"><circle r="9.5" fill="white" stroke="#111" '
