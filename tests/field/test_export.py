@@ -3,6 +3,7 @@
 (pymavlink, MAVSDK, fastkml, QGroundControl's load rules) are in ``test_mission_clients.py``."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import xml.etree.ElementTree as ET
 
@@ -14,8 +15,8 @@ from pymap3d.vincenty import vdist
 
 from gekko_models.validation import InputError
 from paper_repro.config import FIELDS_DIR, PAPER_MAP, PARAMS_DIR, REPO_ROOT
-from paper_repro.field.autopilot import DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, MissionOptions
-from paper_repro.field.export import SortieNote, build_route, export_mission
+from paper_repro.field.autopilot import DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, FIRMWARES, LegSpeeds, MissionOptions
+from paper_repro.field.export import SortieNote, build_route, export_mission, params_text
 from paper_repro.field.geodesy import geodetic_points
 from paper_repro.field.sorties import Sortie
 from paper_repro.field.sources import read_field
@@ -276,6 +277,105 @@ def test_yaw_is_the_heading_of_each_leg():
     assert [it.params[3] for it in route.items if it.command in (22, 16)] == [90.0, 90.0, 0.0, 270.0]
 
 
+# --- per-leg speeds ------------------------------------------------------------------------------------------------
+
+THREE_PLOT_SPEEDS = LegSpeeds((("S", "P1", 2.78), ("P1", "P2", 4.5), ("P2", "P3", 12.0), ("P3", "S", 3.1)))
+
+
+def test_per_leg_route_restates_the_speed_on_every_leg():
+    route = build_route(_three_plots(), None, speed=THREE_PLOT_SPEEDS)
+    assert [it.command for it in route.items] == [22, 178, 16, 178, 16, 178, 16, 178, 20]
+    assert [it.params[1] for it in route.items if it.command == 178] == [2.78, 4.5, 12.0, 3.1]
+    assert [leg.speed_mps for leg in route.cruise_legs] == [2.78, 4.5, 12.0, 3.1]
+    assert route.speed_mps is None and route.speed_range_mps == (2.78, 12.0)
+    assert route.describe().startswith("per-leg speeds 2.78-12 m/s (a DO_CHANGE_SPEED per leg), hold 2 s")
+    assert "flown back at PX4's MPC_XY_CRUISE, not the planned 3.1 m/s" in route.describe()
+    d = route.to_dict()
+    assert (d["speed_mps"], d["speed_range_mps"], d["return_speed_mps"]) == (None, [2.78, 12.0], 3.1)
+    assert [w["speed_mps"] for w in d["waypoints"]] == [2.78, 4.5, 12.0]
+    land = build_route(_three_plots(), None, speed=THREE_PLOT_SPEEDS, options=MissionOptions(end="land"))
+    assert [it.command for it in land.items][-2:] == [178, 21] and "MPC_XY_CRUISE" not in land.describe()
+
+
+def test_one_speed_keeps_its_one_speed_item():
+    route = build_route(_three_plots(), None, speed=2.0)
+    assert [it.command for it in route.items] == [22, 178, 16, 16, 16, 20]
+    d = route.to_dict()
+    assert (d["speed_mps"], d["speed_range_mps"], d["return_speed_mps"]) == (2.0, [2.0, 2.0], 2.0)
+    assert route.describe().startswith("2 m/s (DO_CHANGE_SPEED), hold 2 s")
+
+
+@pytest.mark.parametrize("speeds, pattern", [
+    (LegSpeeds((("S", "P1", 2.0), ("P1", "P2", 0.0), ("P2", "P3", 2.0), ("P3", "S", 2.0))),
+     r"cruise speed of the leg to P2: must be > 0"),
+    (LegSpeeds((("S", "P1", 2.0), ("P1", "P2", 2.0), ("P2", "P3", 2.0))), r"leg P3->S has no planned speed"),
+])
+def test_per_leg_speeds_a_vehicle_would_not_fly_are_refused(tmp_path, speeds, pattern):
+    with pytest.raises(InputError, match=pattern) as exc:
+        export_mission(tmp_path / "x.plan", _three_plots(), None, speed=speeds)
+    assert "\n" not in str(exc.value) and list(tmp_path.iterdir()) == []
+
+
+# --- the vehicle parameters (.params) ------------------------------------------------------------------------------
+
+QGC_TYPES = {6: int, 9: float}      # MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32
+
+
+def _qgc_read_params(text: str) -> dict[str, tuple[float, int]]:
+    """``ParameterManager::readParametersFromStream``: '#' lines skipped, rows split on TAB, only rows of exactly 5
+    fields used, each for system 1 (the vehicle's) with a type code; {name: (value, type)}."""
+    out = {}
+    for line in text.splitlines():
+        if line.startswith("#"):
+            continue
+        fields = line.split("\t")
+        assert len(fields) == 5, line              # QGC would skip it: every row must load
+        sysid, compid, name, value, kind = fields
+        assert (int(sysid), int(compid)) == (1, 1) and int(kind) in QGC_TYPES, line
+        out[name] = (QGC_TYPES[int(kind)](value), int(kind))
+    return out
+
+
+@pytest.mark.parametrize("options, want", [
+    (MissionOptions(), {"MPC_XY_VEL_MAX": (12.0, 9), "MPC_ACC_HOR": (3.0, 9), "MPC_Z_V_AUTO_UP": (3.0, 9),
+                        "MPC_Z_V_AUTO_DN": (1.0, 9), "RTL_RETURN_ALT": (30.0, 9)}),
+    (MissionOptions(speed_max_mps=8.5, accel_max_mps2=2.25, rtl_alt_m=12.5),
+     {"MPC_XY_VEL_MAX": (8.5, 9), "MPC_ACC_HOR": (2.25, 9), "MPC_Z_V_AUTO_UP": (3.0, 9), "MPC_Z_V_AUTO_DN": (1.0, 9),
+      "RTL_RETURN_ALT": (12.5, 9)}),
+    (MissionOptions(firmware="ardupilot"), {"WPNAV_SPEED": (1000.0, 9), "WPNAV_ACCEL": (250.0, 9),
+                                            "WPNAV_SPEED_UP": (250.0, 9), "WPNAV_SPEED_DN": (150.0, 9),
+                                            "RTL_ALT": (1500, 6)}),
+    (MissionOptions(firmware="ardupilot", end="land", speed_max_mps=2.78, accel_max_mps2=1.0),
+     {"WPNAV_SPEED": (278.0, 9), "WPNAV_ACCEL": (100.0, 9), "WPNAV_SPEED_UP": (250.0, 9),
+      "WPNAV_SPEED_DN": (150.0, 9)}),
+])
+def test_params_file_gives_the_limits_of_the_mission_options(options, want):
+    text = params_text(options, "rice\ntrial")
+    lines = text.splitlines()
+    assert lines[:4] == ["# Onboard parameters for Vehicle 1", "#", f"# Stack: {FIRMWARES[options.firmware].stack}",
+                         "# Vehicle: Multi-Rotor"]
+    assert lines[-len(want) - 1] == "# Vehicle-Id Component-Id Name Value Type" and "rice trial" in text
+    got = _qgc_read_params(text)
+    assert got == want
+    fw, limits = FIRMWARES[options.firmware], options.limits
+    scale = fw.param_scale
+    assert [got[name][0] for name in fw.limit_params] == pytest.approx(
+        [scale * limits.speed_max_mps, scale * limits.accel_max_mps2, scale * limits.climb_max_mps,
+         scale * limits.descent_max_mps])
+
+
+def test_mission_options_limits_default_to_the_firmwares():
+    for name, fw in FIRMWARES.items():
+        assert MissionOptions(firmware=name).limits == fw.limits
+    assert MissionOptions(speed_max_mps=5.0).limits == dataclasses.replace(FIRMWARES["px4"].limits, speed_max_mps=5.0)
+
+
+def test_params_file_is_one_for_the_plan_not_a_mission(tmp_path, field):
+    with pytest.raises(InputError, match="is one file for a whole plan"):
+        export_mission(tmp_path / "x.params", field.mission, None, speed=V_K)
+    assert list(tmp_path.iterdir()) == []
+
+
 # --- bad input ---------------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("kwargs, pattern", [
@@ -284,6 +384,8 @@ def test_yaw_is_the_heading_of_each_leg():
     ({"end": "loiter"}, r"end action \(--end\)"), ({"firmware": "inav"}, r"firmware \(--firmware\)"),
     ({"rtl_alt_m": 0.0}, r"return altitude \(--rtl-alt\): must be > 0"),
     ({"rtl_alt_m": 20.0, "end": "land"}, r"--rtl-alt\) applies to the end action rtl"),
+    *[({attr: bad}, rf"\({flag}\)") for attr, flag in (("speed_max_mps", "--max-speed"), ("accel_max_mps2", "--max-accel"))
+      for bad in (0.0, -1.0, float("nan"), float("inf"), 1e9)],
 ])
 def test_bad_mission_options_name_the_flag(kwargs, pattern):
     with pytest.raises(InputError, match=pattern) as exc:
