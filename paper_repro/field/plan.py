@@ -38,7 +38,8 @@ from paper_repro.errors import InputError
 from paper_repro.fileio import atomic_write, atomic_write_text, check_output_path, output_batch, safe_file_name
 from paper_repro.pipeline.battery import check_soc, load_battery
 from paper_repro.pipeline.costs import LegCostEngine
-from paper_repro.pipeline.costs.surrogate import LegSurrogate, SurrogateDesign, SurrogateEngine, check_settings
+from paper_repro.pipeline.costs.surrogate import (LegSurrogate, MeanPowerSurrogate, SurrogateDesign, SurrogateEngine,
+                                                  check_settings)
 from paper_repro.pipeline.map import MissionMap, load_map
 from paper_repro.pipeline.route import check_time_limit
 from paper_repro.pipeline.simulation import check_sim_dt, check_steps
@@ -367,9 +368,17 @@ class PlanResult:
                "missions": [{**m.to_dict(), "pack": s.pack, "start_soc": s.start_soc, "end_soc": s.end_soc}
                             for m, s in zip(self.missions, plan.sorties)],
                "exports": list(self.written), "wall_s": round(wall_s, 3)}
+        settings, speeds = fp.settings, fp.spec.leg_speeds
+        out["profile"] = "fixed" if settings.limits is None else {
+            "name": "optimal", "limits": dataclasses.asdict(settings.limits),
+            "leg_speed_mps": [min(v for *_, v in speeds.table), max(v for *_, v in speeds.table)]}
+        out["leg_solver"] = fp.costs.solver
+        out["wind"] = dataclasses.asdict(fp.spec.vehicle.wind)
         out["leg_costs"] = "surrogate" if self.surrogates else "exact"
         out["surrogate"] = [{"fit_solves": len(m.fit_points), "held_out_solves": len(m.held_out),
-                             "length_range_m": list(m.length_range), "max_held_out_error": m.max_error}
+                             "length_range_m": list(m.length_range), "max_held_out_error": m.max_error,
+                             **({"max_held_out_duration_error": m.max_duration_error}
+                                if isinstance(m, MeanPowerSurrogate) else {})}
                             for m in self.surrogates]
         if timing is not None:
             out["timing"] = timing

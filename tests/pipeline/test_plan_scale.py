@@ -88,8 +88,6 @@ def test_surrogate_engine_brackets_the_whole_map():
 @pytest.mark.parametrize("argv, fragment", [
     (("--merge-legs", "-1"), "--merge-legs must be in [0, 0.05] m"),
     (("--merge-legs", "0.5"), "--merge-legs must be in [0, 0.05] m"),
-    (("--leg-costs", "surrogate", "--energy-model", "realistic", "--profile", "fixed"),
-     "surrogate leg costs are fitted for"),
 ])
 def test_plan_refuses_bad_scale_options(cli, assert_input_error, tmp_path, argv, fragment):
     out = tmp_path / "x.plan"

@@ -171,9 +171,3 @@ def test_wind_with_the_paper_model_is_refused(cli, assert_input_error, tmp_path)
                        "wind needs an energy model with body drag", "--energy-model realistic", absent=[out])
 
 
-@pytest.mark.parametrize("extra", [[], ["--wind", "3,90"]])
-def test_the_surrogate_refuses_the_realistic_model(cli, assert_input_error, tmp_path, extra):
-    out = tmp_path / "costs.csv"
-    assert_input_error(cli("costs", config.PAPER_MAP, "--speed", "1", "--energy-model", "realistic", "--params",
-                           IRIS_FILE, "--surrogate", "--no-cache", "--out", out, *extra),
-                       "surrogate leg costs are fitted for the paper's and [8]'s energy models", absent=[out])

@@ -20,15 +20,18 @@ its leg cache like any exact solve; the fitted model is one JSON file in the sam
 version) plus the height, length range and design. The model assumes the leg problem does not depend on the
 absolute height (eq. 1-4 have no altitude term; the altitude band of ``gekko_models.leg`` is relative): it is
 fitted at the lowest level-leg height. Non-level legs, and free-time legs, are solved exactly.
-Exact solves remain the default, except ``paper-repro plan`` on fields above ``field.plan.AUTO_SURROGATE_MIN_PLOTS``
-plots (``--leg-costs auto``); elsewhere this module is used only when asked (``--surrogate``, ``--costs
-surrogate``, ``plan --leg-costs surrogate``).
+Exact solves remain the default, except ``paper-repro plan`` with the optimal profile (its default: the surrogate
+from the first plot) or on fields above ``field.plan.AUTO_SURROGATE_MIN_PLOTS`` plots (``--leg-costs auto``);
+elsewhere this module is used only when asked (``--surrogate``, ``--costs surrogate``, ``plan --leg-costs
+surrogate``).
 
-Only for the energy models whose power depends on the rotor speeds alone (the paper's and [8]'s), in still air:
-the fit's form, hover power times the duration plus a small manoeuvre part, and its heading sector are theirs.
-The realistic model's energy is not close to hover power, and a wind makes a leg depend on its heading relative
-to the wind over the full circle; both are refused (:func:`check_settings`) rather than fitted with a form whose
-held-out error was never measured for them.
+The form above, hover power times the duration plus a small manoeuvre part, and its heading sector hold for the
+energy models whose power depends on the rotor speeds alone (the paper's and [8]'s) in still air at V_k. The
+realistic model's energy is not close to hover power, a wind makes a leg depend on its course over the full
+circle, and the optimal profile's legs have durations of their own: those are fitted by
+:class:`MeanPowerSurrogate` (the mean power and the duration over the leg's base duration, over the field's own
+range of legs, its held-out error measured and shown the same way). Only free-time legs without the optimal
+profile's limits are refused (:func:`check_settings`).
 """
 from __future__ import annotations
 
@@ -63,7 +66,7 @@ TARGET_ERROR = 0.005   # worst held-out relative error in E the surrogate is mea
 @dataclass(frozen=True)
 class SurrogateDesign:
     """Numbers of Chebyshev-Lobatto nodes in log-length and in heading (the fit interpolates through them); in a
-    wind (the optimal profile's fit, :class:`OptimalLegSurrogate`) ``circle_headings`` equally spaced courses over
+    wind (the optimal profile's fit, :class:`MeanPowerSurrogate`) ``circle_headings`` equally spaced courses over
     the full circle instead."""
     lengths: int = 6
     headings: int = 2
@@ -203,19 +206,18 @@ def _save(path: Path, model: LegSurrogate) -> None:
     atomic_write_text(path, json.dumps(d, indent=1))
 
 
+def mean_power_form(vehicle: Vehicle, settings: LegSettings) -> bool:
+    """Whether legs of ``vehicle`` on ``settings`` are fitted by :class:`MeanPowerSurrogate` (the optimal profile,
+    the realistic model, a wind) rather than by :class:`LegSurrogate` (the paper's models in still air at V_k)."""
+    return settings.limits is not None or vehicle.flight_state or vehicle.wind != Wind()
+
+
 def check_settings(vehicle: Vehicle, settings: LegSettings) -> None:
-    """An InputError when the surrogate does not apply to ``vehicle`` and ``settings``: free-time legs, the
-    realistic energy model, a wind (module docstring), except the optimal profile's legs (``settings.limits``),
-    which :class:`OptimalLegSurrogate` fits for every energy model and wind."""
-    if settings.limits is not None:
-        return
-    if settings.free_time:
-        raise InputError("surrogate leg costs need fixed-duration legs (free_time off): the duration of a "
-                         "free-time leg is not known without a solve")
-    if vehicle.flight_state or vehicle.wind != Wind():
-        raise InputError(f"surrogate leg costs are fitted for the paper's and [8]'s energy models in still air, not "
-                         f"the {vehicle.energy_model} model{' in a wind' if vehicle.wind != Wind() else ''}: "
-                         "drop the surrogate and solve the legs exactly")
+    """An InputError when the surrogate does not apply to ``vehicle`` and ``settings``: free-time legs without the
+    optimal profile's limits (their duration is not known without a solve)."""
+    if settings.free_time and settings.limits is None:
+        raise InputError("surrogate leg costs need fixed-duration legs or the optimal profile (free_time with "
+                         "limits): the duration of a free-time leg is not known without a solve")
 
 
 def _fit(vehicle: Vehicle, settings: LegSettings, bracket: tuple[float, float], height: float,
@@ -225,8 +227,8 @@ def _fit(vehicle: Vehicle, settings: LegSettings, bracket: tuple[float, float], 
     """The model, the exact solves run and the cache hits (both 0 when the model itself was cached, or fitted
     before in this run: ``memo``, model key -> model)."""
     check_settings(vehicle, settings)
-    if settings.limits is not None:
-        return _fit_optimal(vehicle, settings, height, design, engine, memo, extremes or bracket)
+    if mean_power_form(vehicle, settings):
+        return _fit_mean_power(vehicle, settings, height, design, engine, memo, extremes or bracket)
     key = _model_key(vehicle, settings, height, bracket, design)
     if memo is not None and key in memo:
         return memo[key], 0, 0
@@ -271,14 +273,14 @@ def _fit(vehicle: Vehicle, settings: LegSettings, bracket: tuple[float, float], 
     return model, len(problems) - hits, hits
 
 
-# --- the optimal profile's legs: free in time from the shortest leg the autopilot flies -------------------------
+# --- the realistic model, a wind, the optimal profile: the mean power over the base duration -------------------
 
 RANGE_PAD = 1e-6   # relative: the optimal fit's range is the field's own shortest to longest level leg, padded
 
 
 @dataclass(frozen=True)
-class OptimalPiece:
-    """One length interval of :class:`OptimalLegSurrogate` and its coefficients (of E / T_0 and of T / T_0)."""
+class MeanPowerPiece:
+    """One length interval of :class:`MeanPowerSurrogate` and its coefficients (of E / T_0 and of T / T_0)."""
     length_range: tuple[float, float]
     length_nodes: int
     energy_coefficients: tuple[float, ...]
@@ -286,32 +288,37 @@ class OptimalPiece:
 
 
 @dataclass(frozen=True)
-class OptimalLegSurrogate:
-    """A fitted model of the level legs of one (parameters, energy model, wind, settings, height) flown at their
-    optimal durations (``settings.limits``): the leg's mean power over its shortest flyable duration T_0(d)
-    (``FlightLimits.shortest_duration_s``), E / T_0, and its duration ratio T / T_0 (>= 1), each a tensor
+class MeanPowerSurrogate:
+    """A fitted model of the level legs of one (parameters, energy model, wind, settings, height): the leg's mean
+    power over its base duration T_0(d) (``LegSettings.base_duration_s``: with the optimal profile's
+    ``settings.limits`` the shortest leg they fly, else the trapezoid's at V_k), E / T_0, and its duration ratio
+    T / T_0 (>= 1 at the optimal durations, 1 at a fixed one), each a tensor
     interpolant in log-length (Chebyshev-Lobatto) and heading: in still air the sector of the vehicle's planar
     symmetries (cos 4 theta or cos 2 theta, as :class:`LegSurrogate`), in a wind the full circle (a trigonometric
     interpolant through ``circle_headings`` equally spaced courses).
 
     Over the field's own range of level legs, in pieces split where T_0 turns from acceleration-limited to
     speed-limited (a kink in every leg's energy: one polynomial across it was 2.2 % off at 102 m on the rice
-    trial). Held out: the midpoints between each piece's lengths at midpoints between its headings (every other
+    trial). It serves the realistic energy model, a wind and the optimal profile, where :class:`LegSurrogate`'s
+    form (hover power times the duration plus a small manoeuvre part) does not hold. Held out: the midpoints between each piece's lengths at midpoints between its headings (every other
     one on the circle); :attr:`max_error` is the worst of them in E, every use shows it (:meth:`describe`)."""
     key: str
     length_range: tuple[float, float]
     height: float
     symmetric_xy: bool
     circle: bool                             # in a wind: headings over the full circle
-    limits: tuple[float, float, float, float]
+    limits: tuple[float, float, float, float] | None   # the optimal profile's (FlightLimits), None: fixed at V_k
+    speed: float
     pt: float
     heading_nodes: int
-    pieces: tuple[OptimalPiece, ...]
+    pieces: tuple[MeanPowerPiece, ...]
     fit_points: tuple[tuple[float, float, float, float], ...]   # (length m, heading deg, exact E J, exact T s)
     held_out: tuple[tuple[float, float, float, float, float, float], ...]   # (+ predicted E J, predicted T s)
 
     def shortest_s(self, d: np.ndarray) -> np.ndarray:
         """T_0 (s) of level legs of lengths ``d`` (m)."""
+        if self.limits is None:
+            return trapezoid_duration(d, self.speed, self.pt)
         limits = FlightLimits(*self.limits)
         return np.array([limits.shortest_duration_s(float(x), 0.0, self.pt) for x in np.ravel(d)]).reshape(d.shape)
 
@@ -361,7 +368,7 @@ class OptimalLegSurrogate:
         lo, hi = self.length_range
         where = f"{self.heading_nodes} courses round the circle (wind)" if self.circle else (
             f"{self.heading_nodes} headings")
-        line = (f"surrogate leg costs (optimal profile) fitted to {len(self.fit_points)} exact solves ({lo:.4g}-"
+        line = (f"surrogate leg costs ({'optimal profile' if self.limits else f'{self.speed:g} m/s'}) fitted to {len(self.fit_points)} exact solves ({lo:.4g}-"
                 f"{hi:.4g} m in {len(self.pieces)} piece{'s' if len(self.pieces) > 1 else ''}, {where}): worst "
                 f"held-out error {100 * self.max_error:.2g} % of the leg energy and "
                 f"{100 * self.max_duration_error:.2g} % of its duration over {len(self.held_out)} held-out solves")
@@ -380,7 +387,7 @@ def _trig(theta: np.ndarray, m: int) -> np.ndarray:
     return np.column_stack(cols)
 
 
-def piece_basis(piece: OptimalPiece, model: OptimalLegSurrogate, d: np.ndarray, theta: np.ndarray) -> np.ndarray:
+def piece_basis(piece: MeanPowerPiece, model: MeanPowerSurrogate, d: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """The tensor basis (rows: points) of a piece: Chebyshev polynomials in log-length over its range and, in
     heading, Chebyshev polynomials in cos 4 theta / cos 2 theta (sector) or :func:`_trig` (circle)."""
     lo, hi = piece.length_range
@@ -391,16 +398,18 @@ def piece_basis(piece: OptimalPiece, model: OptimalLegSurrogate, d: np.ndarray, 
     return (lengths[:, :, None] * headings[:, None, :]).reshape(len(d), -1)
 
 
-def _pieces(lo: float, hi: float, limits: FlightLimits, pt: float, nodes: int) -> list[tuple[float, float, int]]:
-    """The length pieces of the range [lo, hi]: split where the shortest level leg turns speed-limited,
-    d = V_max^2 (1 - pt) / (A_max pt); each with nodes in proportion to its span in log-length (at least 3)."""
-    split = limits.speed_max_mps**2 * (1.0 - pt) / (limits.accel_max_mps2 * pt)
+def _pieces(lo: float, hi: float, limits: FlightLimits | None, pt: float,
+            nodes: int) -> list[tuple[float, float, int]]:
+    """The length pieces of the range [lo, hi]: with ``limits``, split where the shortest level leg turns
+    speed-limited, d = V_max^2 (1 - pt) / (A_max pt); each with nodes in proportion to its span in log-length (at
+    least 3)."""
+    split = math.inf if limits is None else limits.speed_max_mps**2 * (1.0 - pt) / (limits.accel_max_mps2 * pt)
     bounds = [lo, split, hi] if lo * (1 + 1e-3) < split < hi * (1 - 1e-3) else [lo, hi]
     span = math.log(hi / lo)
     return [(a, b, max(3, round(nodes * math.log(b / a) / span))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _optimal_design(pieces: list[tuple[float, float, int]], circle: bool, symmetric_xy: bool,
+def _mean_power_design(pieces: list[tuple[float, float, int]], circle: bool, symmetric_xy: bool,
                     design: SurrogateDesign) -> tuple[list[list], list]:
     """Per piece its fit points, and all held-out points, as (length m, heading rad)."""
     if circle:
@@ -420,17 +429,17 @@ def _optimal_design(pieces: list[tuple[float, float, int]], circle: bool, symmet
     return fits, held
 
 
-def _fit_optimal(vehicle: Vehicle, settings: LegSettings, height: float, design: SurrogateDesign,
+def _fit_mean_power(vehicle: Vehicle, settings: LegSettings, height: float, design: SurrogateDesign,
                  engine: LegCostEngine, memo: dict | None,
-                 extremes: tuple[float, float]) -> tuple[OptimalLegSurrogate, int, int]:
-    """:func:`_fit` of :class:`OptimalLegSurrogate` over the level legs of lengths ``extremes`` (shortest,
+                 extremes: tuple[float, float]) -> tuple[MeanPowerSurrogate, int, int]:
+    """:func:`_fit` of :class:`MeanPowerSurrogate` over the level legs of lengths ``extremes`` (shortest,
     longest)."""
     lo, hi = extremes[0] * (1 - RANGE_PAD), extremes[1] * (1 + RANGE_PAD)
     key = _model_key(vehicle, settings, height, (lo, hi), design)
     if memo is not None and key in memo:
         return memo[key], 0, 0
     path = engine.cache.fit_path("surrogate", key)
-    cached = None if path is None else _load_optimal(path, key)
+    cached = None if path is None else _load_mean_power(path, key)
     if cached is not None:
         if memo is not None:
             memo[key] = cached
@@ -438,7 +447,7 @@ def _fit_optimal(vehicle: Vehicle, settings: LegSettings, height: float, design:
     p, limits = vehicle.params, settings.limits
     symmetric_xy, circle = p.Ix == p.Iy, vehicle.wind != Wind()
     spans = _pieces(lo, hi, limits, settings.pt, design.lengths)
-    fits, held_pts = _optimal_design(spans, circle, symmetric_xy, design)
+    fits, held_pts = _mean_power_design(spans, circle, symmetric_xy, design)
     problems, keys = {}, []
     for d, th in [pt for fit in fits for pt in fit] + held_pts:
         prob = canonical_leg(vehicle, (0.0, 0.0, height), (d * math.cos(th), d * math.sin(th), height))
@@ -448,17 +457,18 @@ def _fit_optimal(vehicle: Vehicle, settings: LegSettings, height: float, design:
     results, hits = engine.solve(vehicle, settings, problems)
     exact = {pt: (results[k]["energy_J"], results[k]["duration_s"])
              for pt, k in zip([pt for fit in fits for pt in fit] + held_pts, keys)}
-    model = OptimalLegSurrogate(
+    model = MeanPowerSurrogate(
         key=key, length_range=(lo, hi), height=height, symmetric_xy=symmetric_xy, circle=circle,
-        limits=(limits.speed_max_mps, limits.accel_max_mps2, limits.climb_max_mps, limits.descent_max_mps),
-        pt=settings.pt, heading_nodes=design.circle_headings if circle else design.headings, pieces=(),
+        limits=None if limits is None else (limits.speed_max_mps, limits.accel_max_mps2, limits.climb_max_mps,
+                                            limits.descent_max_mps),
+        speed=settings.speed, pt=settings.pt, heading_nodes=design.circle_headings if circle else design.headings, pieces=(),
         fit_points=(), held_out=())
     pieces = []
     for (a, b, n), fit in zip(spans, fits):
         d, th = np.array([x for x, _ in fit]), np.array([y for _, y in fit])
         shortest = model.shortest_s(d)
         e, t = (np.array([exact[pt][i] for pt in fit]) for i in (0, 1))
-        piece = OptimalPiece((a, b), n, (), ())
+        piece = MeanPowerPiece((a, b), n, (), ())
         basis = piece_basis(piece, model, d, th)
         pieces.append(dataclasses.replace(piece, energy_coefficients=tuple(map(float, np.linalg.solve(basis, e / shortest))),
                                           duration_coefficients=tuple(map(float, np.linalg.solve(basis, t / shortest)))))
@@ -478,19 +488,20 @@ def _fit_optimal(vehicle: Vehicle, settings: LegSettings, height: float, design:
     return model, len(problems) - hits, hits
 
 
-def _load_optimal(path: Path, key: str) -> OptimalLegSurrogate | None:
+def _load_mean_power(path: Path, key: str) -> MeanPowerSurrogate | None:
     try:
         raw = json.loads(path.read_text(encoding="utf-8"))
         if raw.get("key") != key:
             raise ValueError("key mismatch")
-        vals = {f.name: raw[f.name] for f in dataclasses.fields(OptimalLegSurrogate)}
-        vals["length_range"], vals["limits"] = tuple(map(float, vals["length_range"])), tuple(map(float, vals["limits"]))
-        vals["pieces"] = tuple(OptimalPiece(tuple(map(float, q["length_range"])), int(q["length_nodes"]),
+        vals = {f.name: raw[f.name] for f in dataclasses.fields(MeanPowerSurrogate)}
+        vals["length_range"] = tuple(map(float, vals["length_range"]))
+        vals["limits"] = None if vals["limits"] is None else tuple(map(float, vals["limits"]))
+        vals["pieces"] = tuple(MeanPowerPiece(tuple(map(float, q["length_range"])), int(q["length_nodes"]),
                                             tuple(map(float, q["energy_coefficients"])),
                                             tuple(map(float, q["duration_coefficients"]))) for q in vals["pieces"])
         for k in ("fit_points", "held_out"):
             vals[k] = tuple(tuple(map(float, r)) for r in vals[k])
-        return OptimalLegSurrogate(**vals)
+        return MeanPowerSurrogate(**vals)
     except FileNotFoundError:
         return None
     except (ValueError, KeyError, TypeError, AttributeError, OSError):
