@@ -104,8 +104,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--leg-costs", choices=LEG_COSTS, default=PLAN_DEFAULTS.leg_costs,
                    help="exact: every leg solved; surrogate: level legs from a fit to a few exact solves "
                         "(paper_repro.pipeline.costs.surrogate, its worst held-out error on stderr); auto: the "
-                        f"surrogate above {AUTO_SURROGATE_MIN_PLOTS} plots where it applies (the paper's and [8]'s "
-                        "energy models in still air), else exact (default %(default)s)")
+                        "surrogate from the first plot with the realistic model or a wind, and above "
+                        f"{AUTO_SURROGATE_MIN_PLOTS} plots with the paper's and [8]'s energy models, else exact "
+                        "(default %(default)s)")
     p.add_argument("--method", choices=METHODS, default="auto", help="route method (default auto)")
     p.add_argument("--time-limit", type=float, default=None,
                    help=f"time limit of the hgs or ortools route search in s, CPU seconds for hgs (large fields; "

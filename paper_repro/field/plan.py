@@ -23,6 +23,7 @@ from typing import Sequence
 
 from gekko_models import FlightLimits, FlightProfile, LegSettings, Vehicle, energy_model
 from gekko_models.leg_model import LEG_SOLVERS
+from gekko_models.realistic import rest_state
 from gekko_models.validation import positive
 
 from paper_repro import config
@@ -39,7 +40,7 @@ from paper_repro.fileio import atomic_write, atomic_write_text, check_output_pat
 from paper_repro.pipeline.battery import check_soc, load_battery
 from paper_repro.pipeline.costs import LegCostEngine
 from paper_repro.pipeline.costs.surrogate import (LegSurrogate, MeanPowerSurrogate, SurrogateDesign, SurrogateEngine,
-                                                  check_settings)
+                                                  check_settings, mean_power_form)
 from paper_repro.pipeline.map import MissionMap, load_map
 from paper_repro.pipeline.route import check_time_limit
 from paper_repro.pipeline.simulation import check_sim_dt, check_steps
@@ -123,9 +124,9 @@ class PlanRequest:
     sorties: str = PLAN_DEFAULTS.sorties
     leg_costs: str = "exact"
     """'exact' (every leg solved), 'surrogate' (``costs.surrogate``: level legs from a fit, refused where it does
-    not apply) or 'auto' (the surrogate from the first plot with the optimal profile, whose fit needs a few dozen
-    solves where a field has hundreds of legs, and above ``AUTO_SURROGATE_MIN_PLOTS`` plots with the paper's
-    models, where it applies)."""
+    not apply) or 'auto' (the surrogate from the first plot with the realistic model, a wind or the optimal
+    profile, ``surrogate.mean_power_form``, whose fit needs a few dozen solves where a field has hundreds of legs,
+    and above ``AUTO_SURROGATE_MIN_PLOTS`` plots with the paper's models in still air)."""
     merge_m: float = 0.0
     """legs whose canonical offsets agree within this many metres share one exact solve (``LegCostEngine``)."""
 
@@ -141,7 +142,7 @@ class PlanRequest:
             if self.leg_costs == "surrogate":
                 raise
             return False
-        return (self.leg_costs == "surrogate" or self.spec.settings.limits is not None
+        return (self.leg_costs == "surrogate" or mean_power_form(self.spec.vehicle, self.spec.settings)
                 or len(self.field.mission.plot_ids) > AUTO_SURROGATE_MIN_PLOTS)
 
     def engine(self, engine: LegCostEngine) -> LegCostEngine:
@@ -151,6 +152,18 @@ class PlanRequest:
         if self.uses_surrogate():
             return SurrogateEngine(**fields, design=PLAN_SURROGATE_DESIGN)
         return LegCostEngine(**fields)
+
+
+def check_wind(vehicle: Vehicle) -> None:
+    """Before any leg is solved: one line naming --wind when the vehicle cannot hold position in it (beyond its
+    tilt or motor limit), which every leg starts and ends doing."""
+    if vehicle.flight_state and vehicle.wind.speed_mps > 0:
+        try:
+            rest_state(vehicle)
+        except InputError as exc:
+            w = vehicle.wind
+            raise InputError(f"--wind {w.speed_mps:g},{w.from_deg:g}: the {vehicle.params.name} cannot fly in it: "
+                             f"{exc}") from None
 
 
 @dataclass(frozen=True)
@@ -302,6 +315,7 @@ class PlanOptions:
         say), then the field read and checked against the exports and the memory, before any leg is solved."""
         battery = load_battery(self.battery_path)
         settings = self.leg_settings(settings)
+        check_wind(vehicle)
         if self.capacity_Ah is not None:
             battery = battery.with_capacity(self.capacity_Ah)
         autopilot = AutopilotProfile.from_mission(self.exports.mission)

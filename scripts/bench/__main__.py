@@ -23,6 +23,11 @@ by side in that one run. One module per step; their inputs and the targets are d
               --neighbours): wall, peak memory of the process tree, solves, the route's gap to a 1-tree bound
   sorties     ``paper-repro plan --sorties split`` vs ``--sorties vrp`` on the rice trial and a 200-plot trial:
               sorties, battery swaps, simulated energy, wall
+  realistic   ``paper-repro plan`` with its defaults (realistic model, per-leg optimal profiles): the rice trial
+              cold and warm, the 200-plot trial in a 5 m/s wind cold: wall, CPU, load, solves, held-out error
+
+The plan steps field200, scaling and sorties run the paper's model (``--energy-model paper``), the plan's default
+before real physics became it; ``realistic`` measures the default.
 
 Every step records the load average before and after it and the cores other processes kept busy meanwhile; a
 step whose load was above the core count is flagged, and a ratio step (targets.RATIO_STEPS) is run once more,

@@ -53,12 +53,14 @@ STEPS: dict[str, dict[str, dict]] = {
     # from an empty cache with a .plan export, against --leg-costs exact on one worker (legs within merge_m share a
     # solve; its cache kept in results/reference_cache); fast_args: the timed run's options beyond the defaults;
     # common_args: both runs'; seeds: the VRP searches of the spread (field200.separate)
+    # (the paper's model, --energy-model paper: the plan's default before issue 21; its exact reference would take
+    # hours with the realistic model's 899 distinct legs)
     "field200": {"full": {"plots": 200, "seed": 0, "fast_args": (), "merge_m": 0.001,
                           "reference_cache": "cache-field200-exact", "seeds": (0, 1, 2, 3, 4),
-                          "common_args": ()},
+                          "common_args": ("--energy-model", "paper")},
                  "quick": {"plots": 12, "seed": 0, "fast_args": ("--leg-costs", "surrogate"), "merge_m": 0.001,
                            "reference_cache": "cache-field12-exact", "seeds": (0, 1),
-                           "common_args": ("--capacity", "2")}},   # a small pack: sorties, so a VRP to spread
+                           "common_args": ("--energy-model", "paper", "--capacity", "2")}},   # a small pack: sorties
     # paper-repro plan on make_trial_field.py's trials of each size, legs on a LocalCluster of `workers` Dask workers
     # (--scheduler), --neighbours candidate legs; a size past timeout_s (or failing) stops the larger ones; the
     # route's gap to the 1-tree bound up to gap_up_to plots; the take-off is the generator's, at the field's corner
@@ -67,17 +69,22 @@ STEPS: dict[str, dict[str, dict]] = {
     # 280 m: from the corner its far plots, 510 m away, are out of one 5.2 Ah pack's reach there and back at 2 m/s)
     "scaling": {"full": {"plots": (50, 100, 200, 500, 1000, 2000), "seed": 0, "workers": 2, "neighbours": 6,
                          "timeout_s": 3600, "gap_up_to": 2000,
-                         "extra_args": ("--leg-costs", "surrogate", "--capacity", "10.4")},
+                         "extra_args": ("--energy-model", "paper", "--leg-costs", "surrogate", "--capacity", "10.4")},
                 "quick": {"plots": (50,), "seed": 0, "workers": 2, "neighbours": 6,
                           "timeout_s": 600, "gap_up_to": 50,
-                          "extra_args": ("--leg-costs", "surrogate", "--capacity", "10.4")}},
+                          "extra_args": ("--energy-model", "paper", "--leg-costs", "surrogate", "--capacity", "10.4")}},
     # paper-repro plan --sorties split vs vrp on each field (data/fields/NAME.geojson; trial_N not shipped: written by
     # make_trial_field.py), legs shared through the default cache (or results/<cache>); args: beyond the defaults
-    "sorties": {"full": {"fields": ("rice_trial_60", "trial_200"), "methods": ("split", "vrp"), "args": (),
-                         "workers": POOL, "cache": None},
+    "sorties": {"full": {"fields": ("rice_trial_60", "trial_200"), "methods": ("split", "vrp"),
+                         "args": ("--energy-model", "paper"), "workers": POOL, "cache": None},
                 "quick": {"fields": ("trial_24",), "methods": ("split", "vrp"),
-                          "args": ("--capacity", "2.6", "--leg-costs", "surrogate"), "workers": POOL,
-                          "cache": None}},
+                          "args": ("--energy-model", "paper", "--capacity", "2.6", "--leg-costs", "surrogate"),
+                          "workers": POOL, "cache": None}},
+    # paper-repro plan with its defaults (issue 21: realistic, optimal profile): the small field cold and warm, the
+    # large one cold in a wind; args: beyond the defaults
+    "realistic": {"full": {"small": "rice_trial_60", "large": "trial_200", "wind": "5,270", "args": ()},
+                  "quick": {"small": "rice_trial_60", "large": "rice_trial_60", "wind": "5,270",
+                            "args": ("--capacity", "2.6")}},
 }
 
 MEASURES: dict[str, tuple[str, ...]] = {
@@ -101,6 +108,10 @@ MEASURES: dict[str, tuple[str, ...]] = {
     "scaling_max_plots": ("scaling", "max_plots_done"),
     "scaling_peak_rss_gib": ("scaling", "peak_rss_largest_gib"),
     "field200_energy_gap": ("field200", "energy_gap_abs"),
+    "realistic_rice_cold_s": ("realistic", "rice_cold_s"),
+    "realistic_rice_warm_s": ("realistic", "rice_warm_s"),
+    "realistic_large_wind_cold_s": ("realistic", "large_wind_cold_s"),
+    "realistic_surrogate_max_err": ("realistic", "surrogate_max_err"),
 }
 
 # unit: "x" a ratio, "%" a fraction shown in per cent, "s" seconds; aside: (text, measure) shown after the value
@@ -132,6 +143,14 @@ THRESHOLDS: tuple[dict, ...] = (
      "op": "<=", "bound": 4, "unit": "GiB"},
     {"label": "(j) default sorties within {} % of the better method's energy on every field",
      "measure": "sorties_default_regret_max", "op": "<=", "bound": 0.0, "unit": "%"},
+    {"label": "(k) rice trial, realistic defaults, cold < {} s", "measure": "realistic_rice_cold_s", "op": "<",
+     "bound": 60, "unit": "s"},
+    {"label": "(k) rice trial, realistic defaults, warm < {} s", "measure": "realistic_rice_warm_s", "op": "<",
+     "bound": 10, "unit": "s"},
+    {"label": "(k) 200-plot trial in a 5 m/s wind, cold < {} s", "measure": "realistic_large_wind_cold_s",
+     "op": "<", "bound": 120, "unit": "s"},
+    {"label": "(k) the surrogate's worst held-out error <= {} %", "measure": "realistic_surrogate_max_err",
+     "op": "<=", "bound": 0.005, "unit": "%"},
 )
 
 

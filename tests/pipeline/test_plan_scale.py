@@ -88,6 +88,11 @@ def test_surrogate_engine_brackets_the_whole_map():
 @pytest.mark.parametrize("argv, fragment", [
     (("--merge-legs", "-1"), "--merge-legs must be in [0, 0.05] m"),
     (("--merge-legs", "0.5"), "--merge-legs must be in [0, 0.05] m"),
+    # the optimal profile's inputs, refused before any solve (issue 21)
+    (("--wind", "25,270"), "--wind 25,270: the iris cannot fly in it: holding position in a wind of 25 m/s"),
+    (("--max-speed", "0.05"), "no fresh pack can fly there and back within the flight limits (at most 0.05 m/s"),
+    (("--profile", "optimal", "--speed", "3"), "--profile optimal chooses each leg's speed: it excludes --speed"),
+    (("--profile", "optimal", "--pareto"), "it excludes --pareto"),
 ])
 def test_plan_refuses_bad_scale_options(cli, assert_input_error, tmp_path, argv, fragment):
     out = tmp_path / "x.plan"

@@ -13,7 +13,7 @@ from paper_repro.field.candidate_legs import DEFAULT_NEIGHBOURS, candidate_legs
 from paper_repro.field.sorties.methods import DEFAULT_SORTIES, SORTIE_METHODS, SortieRequest, check_sorties, plan_by
 from paper_repro.field.sorties.split import plan_sorties
 from paper_repro.field.sorties.types import FieldPlan, FlightSpec
-from paper_repro.field.sorties.verify import check_reachable, single_flight_bound
+from paper_repro.field.sorties.verify import check_reachable, check_reachable_at_limits, single_flight_bound
 from paper_repro.pipeline.battery import check_soc
 from paper_repro.pipeline.costs import CostMatrix, LegCostEngine
 from paper_repro.pipeline.map import MissionMap
@@ -59,6 +59,7 @@ def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,
     settings = spec.settings
     soc0 = check_soc(soc0, "initial battery SoC")     # before the leg costs, the first use of the pack
     chosen = SORTIE_METHODS[check_sorties(sorties)]
+    check_reachable_at_limits(mission, spec)
     legs = candidate_legs(mission, neighbours)
     s = mission.start.id
     home = engine.costs(mission, spec.vehicle, settings, legs=[leg for leg in legs if s in leg])

@@ -10,6 +10,9 @@ from typing import Sequence
 
 import networkx as nx
 
+from gekko_models import Vehicle, hover_power
+from gekko_models.realistic import leg_energy_floor_J
+
 from paper_repro.errors import InputError
 from paper_repro.field.sorties.estimate import estimate_end_soc, tour_legs
 from paper_repro.field.sorties.types import FlightSpec
@@ -52,9 +55,44 @@ def single_flight_bound(graph: nx.DiGraph, start: str, plots: Sequence[str], spe
         if not costs:
             return None
         entering += min(costs)
+    return SingleFlightBound(entering + len(plots) * spec.hold_leg()[0], deliverable_J(spec, soc0))
+
+
+def deliverable_J(spec: FlightSpec, soc0: float) -> float:
+    """The most a pack at ``soc0`` can deliver above the reserve: its charge above the reserve at the highest voltage
+    the model reaches, E0 + A (:func:`single_flight_bound`)."""
     b = spec.battery
-    deliverable = max(0.0, soc0 - spec.reserve) * b.capacity_Ah * 3600.0 * (b.E0 + b.A)
-    return SingleFlightBound(entering + len(plots) * spec.hold_leg()[0], deliverable)
+    return max(0.0, soc0 - spec.reserve) * b.capacity_Ah * 3600.0 * (b.E0 + b.A)
+
+
+def check_reachable_at_limits(mission: MissionMap, spec: FlightSpec) -> None:
+    """Before any leg is solved, with the optimal profile's limits (``spec.settings.limits``): InputError naming the
+    first plot (listed order) that no fresh pack can fly S -> plot -> S for even at the fastest the limits allow
+    (the legs' shortest durations at the least power of any steady flight, ``energy_floor_W``, plus the hold)."""
+    limits = spec.settings.limits
+    if limits is None:
+        return
+    s, most = mission.start, deliverable_J(spec, 1.0)
+    floor = energy_floor_W(spec.vehicle)
+    for pid in mission.listed_order:
+        p = mission.point(pid)
+        t = spec.settings.base_duration_s(s.position, p.position) + spec.settings.base_duration_s(p.position,
+                                                                                                   s.position)
+        least = floor * t + spec.hold_leg()[0]
+        if least > most:
+            raise InputError(f"plot {pid}: no fresh pack can fly there and back within the flight limits (at most "
+                             f"{limits.speed_max_mps:g} m/s and {limits.accel_max_mps2:g} m/s^2, --max-speed and "
+                             f"--max-accel): at least {t:.0f} s of flight and {least / 1e3:.1f} kJ, more than the "
+                             f"{most / 1e3:.1f} kJ the pack delivers above the {100 * spec.reserve:g} % reserve")
+
+
+def energy_floor_W(vehicle: Vehicle) -> float:
+    """The least power of any steady flight of ``vehicle``: the realistic model's least level-flight power, the
+    paper's models' hover power."""
+    p = vehicle.params
+    if vehicle.flight_state:
+        return leg_energy_floor_J(p, 0.0, 1.0)
+    return hover_power(p, vehicle.energy_model)
 
 
 class SortieFlights:
