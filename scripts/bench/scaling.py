@@ -93,7 +93,7 @@ def _route_gap(field_path: Path, cache: Path, neighbours: int, order: list[str],
     from gekko_models import PAPER, Vehicle, load_params
 
     mission = FieldSource(field_path).load().mission
-    vehicle, settings = Vehicle(load_params(PLAN_DEFAULTS.vehicle), PAPER), LegSettings(speed=PLAN_DEFAULTS.speed_mps)
+    vehicle, settings = Vehicle(load_params(PLAN_DEFAULTS.paper_vehicle), PAPER), LegSettings(speed=PLAN_DEFAULTS.speed_mps)
     legs = candidate_legs(mission, neighbours)
     kind = SurrogateEngine if surrogate else LegCostEngine
     tic = time.perf_counter()

@@ -5,12 +5,13 @@ the re-integration check, the same energy on identical runs, and a leg it cannot
 Solves are marked slow."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from gekko_models import InputError, LegSettings, LegSolveError, Vehicle, solve_leg
+from gekko_models import FlightLimits, InputError, LegSettings, LegSolveError, Vehicle, solve_leg
 from gekko_models.casadi_leg import (SOLVER_NAME, CasadiLegSolver, casadi_ops, collocation_matrix, leg_grid,
                                      lobatto_points)
 from gekko_models.realistic import REALISTIC, gekko_ops
@@ -103,6 +104,23 @@ def test_realistic_free_time_legs_cost_what_gekko_says_in_still_air_and_in_wind(
     # the wind shows: the eastern leg downwind costs another energy than in still air
     assert realistic_solutions["west 5 m/s"][(20.0, 0.0, 5.0)][1].energy_J != pytest.approx(
         realistic_solutions["still"][(20.0, 0.0, 5.0)][1].energy_J, rel=1e-3)
+
+
+@pytest.mark.slow
+def test_the_optimal_profile_costs_what_gekko_says_and_solve_leg_dispatches_by_name(iris):
+    # the plan's default: free final time from the shortest leg PX4's limits fly (LegSettings.limits), on CasADi
+    # through solve_leg (settings.solver); GEKKO on the same settings but its own solver
+    limits = FlightLimits(12.0, 3.0, 3.0, 1.0)
+    casadi = LegSettings(speed=12.0, free_time=True, tf_bounds=(1.0, 4.0), limits=limits, solver="casadi")
+    gekko = dataclasses.replace(casadi, solver="gekko")
+    vehicle = Vehicle(iris, REALISTIC, Wind(5.0, 300.0))
+    for end in ((6.0, 0.0, 5.0), (-60.0, 90.0, 5.0)):
+        ours, reference = solve_leg(vehicle, START, end, casadi), solve_leg(vehicle, START, end, gekko)
+        assert ours.solver == SOLVER_NAME and reference.solver == "IPOPT"
+        assert ours.energy_J == pytest.approx(reference.energy_J, rel=ENERGY_RTOL), end
+        assert ours.duration_s == pytest.approx(reference.duration_s, rel=ENERGY_RTOL), end
+        shortest = casadi.base_duration_s(START, end)
+        assert ours.duration_s >= shortest * (1 - 1e-7)     # no faster than the autopilot flies
 
 
 @pytest.mark.slow

@@ -259,8 +259,8 @@ def test_plan_on_a_scheduler_and_workers_of_their_own(cli_cluster, irregular_map
     path = write_yaml(tmp_path / "irregular.yaml", IRREGULAR)
     assert _solve_compute_s(cli_cluster) == 0
     # the legs of SETTINGS on reference [8]'s vehicle: the problems the serial fixture solved in this process
-    code, stdout, err = cli("plan", path, "--speed", SETTINGS.speed, "--nodes", SETTINGS.nodes, "--params",
-                            config.REFERENCE_VEHICLE, "--leg-costs", "exact", "--scheduler", cli_cluster,
+    code, stdout, err = cli("plan", path, "--speed", SETTINGS.speed, "--nodes", SETTINGS.nodes, "--energy-model",
+                            "paper", "--params", config.REFERENCE_VEHICLE, "--leg-costs", "exact", "--scheduler", cli_cluster,
                             "--cache-dir", tmp_path / "cache", "--json")
     assert code == 0, err
     plan = json.loads(stdout)
