@@ -23,7 +23,7 @@ from typing import Sequence
 
 from gekko_models import FlightLimits, FlightProfile, LegSettings, Vehicle, energy_model
 from gekko_models.leg_model import LEG_SOLVERS
-from gekko_models.realistic import rest_state
+from gekko_models.realistic import realistic_constants, rest_state
 from gekko_models.validation import positive
 
 from paper_repro import config
@@ -152,6 +152,16 @@ class PlanRequest:
         if self.uses_surrogate():
             return SurrogateEngine(**fields, design=PLAN_SURROGATE_DESIGN)
         return LegCostEngine(**fields)
+
+
+def check_vehicle(vehicle: Vehicle, path: Path) -> None:
+    """Before any leg is solved: one line naming the vehicle file (``--params``) and the first parameter the
+    realistic model needs that it lacks, with the flag that plans with the paper's model instead."""
+    if vehicle.flight_state:
+        try:
+            realistic_constants(vehicle.params, where=f"--params {path}")
+        except InputError as exc:
+            raise InputError(f"{exc}; --energy-model paper plans with the paper's model") from None
 
 
 def check_wind(vehicle: Vehicle) -> None:
@@ -315,6 +325,7 @@ class PlanOptions:
         say), then the field read and checked against the exports and the memory, before any leg is solved."""
         battery = load_battery(self.battery_path)
         settings = self.leg_settings(settings)
+        check_vehicle(vehicle, self.vehicle_path)
         check_wind(vehicle)
         if self.capacity_Ah is not None:
             battery = battery.with_capacity(self.capacity_Ah)

@@ -270,7 +270,7 @@ def test_online_background_is_optional(planned, browser):
 def test_plan_command_writes_one_page(cli, geo_field, paper_cache, tmp_path):
     path, _ = geo_field
     page = tmp_path / "out" / "paper.html"
-    code, _, err = cli("plan", path, "--params", config.REFERENCE_VEHICLE, "--battery",
+    code, _, err = cli("plan", path, "--energy-model", "paper", "--params", config.REFERENCE_VEHICLE, "--battery",
                        config.PARAMS_DIR / "battery_3s.yaml", "--speed", "1", "--capacity", "6", "--end", "land",
                        "--battery-soc", "0.44", "--cache-dir", paper_cache, "--workers", "2", "--export", page)
     assert code == 0, err

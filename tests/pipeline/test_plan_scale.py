@@ -93,6 +93,9 @@ def test_surrogate_engine_brackets_the_whole_map():
     (("--max-speed", "0.05"), "no fresh pack can fly there and back within the flight limits (at most 0.05 m/s"),
     (("--profile", "optimal", "--speed", "3"), "--profile optimal chooses each leg's speed: it excludes --speed"),
     (("--profile", "optimal", "--pareto"), "it excludes --pareto"),
+    # a vehicle file without the realistic model's parameters, under the default model
+    (("--params", str(config.REFERENCE_VEHICLE)), "morbidi2016.yaml: missing 'drag_area_m2' (m^2), needed by the "
+     "realistic energy model (modelling notes section 10); --energy-model paper plans with the paper's model"),
 ])
 def test_plan_refuses_bad_scale_options(cli, assert_input_error, tmp_path, argv, fragment):
     out = tmp_path / "x.plan"
