@@ -11,7 +11,8 @@ by side in that one run. One module per step; their inputs and the targets are d
   route_quality  every route heuristic (hgs, OR-Tools settings, PyVRP, VROOM) on six TSPLIB instances, closed tours
               and open paths, against their optima at the default budget (wall and CPU seconds, load)
   casadi_leg  the leg problem on GEKKO and on the compiled CasADi problem, the same legs side by side: CPU s,
-              iterations, the energy difference (paper model at 2 m/s; IRIS realistic, free time, still air and wind)
+              iterations, the energy difference (paper model at 2 m/s; IRIS realistic, free time, still air and wind;
+              the plan's optimal profile in wind)
   simulation  Module 4 per trajectory at the paper's tm = 0.166 ms integration step and at the default step
   reproduce   ``paper-repro reproduce`` with an empty, then a warm cache (subprocess, temp folders)
   dask        a 30-plot irregular field's exact matrix on 1 vs 2 Dask workers; surrogate vs exact (wall, error,

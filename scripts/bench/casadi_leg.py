@@ -2,7 +2,8 @@
 (``gekko_models.casadi_leg``), side by side in one run on the same legs: each leg's CPU seconds (GEKKO's own and
 its solver subprocess's; CasADi's in process, its one build per problem counted apart), IPOPT iterations and the
 energy difference. Legs: the paper's vehicle at a fixed 2 m/s, and the IRIS with the realistic model and a free
-final time in still air and in a 5 m/s wind."""
+final time in still air and in a 5 m/s wind, and with the plan's default optimal profile (each leg's duration
+free between the shortest PX4 flies and 4 times it) in that wind."""
 from __future__ import annotations
 
 import contextlib
@@ -20,6 +21,8 @@ from gekko_models.casadi_leg import CasadiLegSolver
 from gekko_models.realistic import REALISTIC
 from gekko_models.wind import Wind
 from paper_repro import config
+from paper_repro.field.autopilot import MissionOptions
+from paper_repro.field.defaults import PLAN_DEFAULTS
 
 from . import targets
 from .common import fmt_pct
@@ -58,6 +61,11 @@ def run(quick: bool, work: Path) -> dict:
     cases += [(f"IRIS realistic, free time, {name}", Vehicle(iris, REALISTIC, wind),
                LegSettings(speed=t["free_time_speed_mps"], free_time=True), t["realistic_legs"])
               for name, wind in (("still air", Wind()), ("wind 5 m/s from 270", Wind(5.0, 270.0)))]
+    limits = MissionOptions().limits        # the plan's default profile: PX4's limits, durations T0 to 4 T0
+    optimal = LegSettings(speed=limits.speed_max_mps, free_time=True, tf_bounds=(1.0, PLAN_DEFAULTS.leg_time_max),
+                          limits=limits)
+    cases += [("IRIS realistic, the plan's optimal profile, wind 5 m/s from 270", Vehicle(iris, REALISTIC,
+               Wind(5.0, 270.0)), optimal, t["optimal_legs"])]
     rows, builds = [], []
     for label, vehicle, settings, legs in cases:
         backend = CasadiLegSolver(vehicle, settings)

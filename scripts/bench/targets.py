@@ -35,12 +35,14 @@ STEPS: dict[str, dict[str, dict]] = {
                       "quick": {"instances": ("berlin52",), "solvers": ROUTE_SOLVERS, "time_limit_s": 0.5,
                                 "prove_up_to": 52}},
     # the leg problem on GEKKO and on the compiled CasADi problem, the same legs (from (0, 0, 5) m) side by side:
-    # the paper's vehicle at a fixed 2 m/s; the IRIS, realistic, free final time, in still air and a 5 m/s wind
+    # the paper's vehicle at a fixed 2 m/s; the IRIS, realistic, free final time, in still air and a 5 m/s wind;
+    # the plan's optimal profile in that wind
     "casadi_leg": {"full": {"paper_legs": ((6, 0, 5), (20, 0, 5), (0, -40, 5), (8, 6, 6)),
                             "realistic_legs": ((10, 0, 5), (20, 0, 5), (0, 40, 5), (-30, 30, 6)),
+                            "optimal_legs": ((6, 0, 5), (20, 0, 5), (0, 60, 5), (-90, -90, 5), (30, 0, 7)),
                             "free_time_speed_mps": 5.0},
                    "quick": {"paper_legs": ((20, 0, 5),), "realistic_legs": ((20, 0, 5),),
-                             "free_time_speed_mps": 5.0}},
+                             "optimal_legs": ((20, 0, 5),), "free_time_speed_mps": 5.0}},
     "simulation": {"full": {"paper_plots": None, "nodes": None},
                    "quick": {"paper_plots": 1, "nodes": 11}},
     "reproduce": {"full": {"tests": "1,2,3"},
