@@ -174,11 +174,17 @@ def _design(lo: float, hi: float, symmetric_xy: bool, design: SurrogateDesign):
     return fit, held
 
 
-def _model_key(vehicle: Vehicle, settings: LegSettings, height: float, bracket, design: SurrogateDesign) -> str:
-    blob = json.dumps({"kind": "leg-surrogate", "params": vehicle.params.as_dict(),
-                       "settings": problem_settings(vehicle, settings),
-                       "height": height, "length_range": list(bracket), "design": dataclasses.asdict(design),
-                       "version": __version__, "model": model_revision()}, sort_keys=True, default=str)
+def _model_key(vehicle: Vehicle, settings: LegSettings, height: float, bracket, design: SurrogateDesign,
+               form: str | None = None) -> str:
+    """The cache key of a fit; ``form`` (the mean-power form's design revision) only where given, so that the
+    paper form's keys stay what they were."""
+    fields = {"kind": "leg-surrogate", "params": vehicle.params.as_dict(),
+              "settings": problem_settings(vehicle, settings),
+              "height": height, "length_range": list(bracket), "design": dataclasses.asdict(design),
+              "version": __version__, "model": model_revision()}
+    if form is not None:
+        fields["form"] = form
+    blob = json.dumps(fields, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -275,6 +281,7 @@ def _fit(vehicle: Vehicle, settings: LegSettings, bracket: tuple[float, float], 
 
 # --- the realistic model, a wind, the optimal profile: the mean power over the base duration -------------------
 
+MEAN_POWER_FORM = "mean-power-2"   # the design's revision (2: the range's ends held out), in the fit's cache key
 RANGE_PAD = 1e-6   # relative: the optimal fit's range is the field's own shortest to longest level leg, padded
 
 
@@ -300,8 +307,10 @@ class MeanPowerSurrogate:
     Over the field's own range of level legs, in pieces split where T_0 turns from acceleration-limited to
     speed-limited (a kink in every leg's energy: one polynomial across it was 2.2 % off at 102 m on the rice
     trial). It serves the realistic energy model, a wind and the optimal profile, where :class:`LegSurrogate`'s
-    form (hover power times the duration plus a small manoeuvre part) does not hold. Held out: the midpoints between each piece's lengths at midpoints between its headings (every other
-    one on the circle); :attr:`max_error` is the worst of them in E, every use shows it (:meth:`describe`)."""
+    form (hover power times the duration plus a small manoeuvre part) does not hold. Held out: the midpoints
+    between each piece's lengths, and the range's two ends (the field's shortest and longest level legs), at
+    midpoints between its headings (every other one on the circle); :attr:`max_error` is the worst of them in E,
+    every use shows it (:meth:`describe`)."""
     key: str
     length_range: tuple[float, float]
     height: float
@@ -426,6 +435,8 @@ def _mean_power_design(pieces: list[tuple[float, float, int]], circle: bool, sym
         length = lambda x: float(math.exp(math.log(lo) + (x + 1.0) / 2.0 * math.log(hi / lo)))  # noqa: E731
         fits.append([(length(a), float(b)) for a in u for b in th])
         held += [(length(a), float(b)) for a in (u[1:] + u[:-1]) / 2.0 for b in mid]
+    # the field's shortest and longest legs between the fitted headings: the ends of the range, held out too
+    held += [(float(x), float(b)) for x in (pieces[0][0], pieces[-1][1]) for b in mid]
     return fits, held
 
 
@@ -435,7 +446,7 @@ def _fit_mean_power(vehicle: Vehicle, settings: LegSettings, height: float, desi
     """:func:`_fit` of :class:`MeanPowerSurrogate` over the level legs of lengths ``extremes`` (shortest,
     longest)."""
     lo, hi = extremes[0] * (1 - RANGE_PAD), extremes[1] * (1 + RANGE_PAD)
-    key = _model_key(vehicle, settings, height, (lo, hi), design)
+    key = _model_key(vehicle, settings, height, (lo, hi), design, MEAN_POWER_FORM)
     if memo is not None and key in memo:
         return memo[key], 0, 0
     path = engine.cache.fit_path("surrogate", key)
