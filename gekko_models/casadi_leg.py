@@ -1,6 +1,7 @@
 """The leg problem of :mod:`gekko_models.leg_model` transcribed with CasADi: a compiled parametric NLP, built once
 per (vehicle, settings) and re-solved per leg by IPOPT (MUMPS), the leg's start, end and trapezoid duration its
-parameters (:class:`CasadiLegSolver`). GEKKO stays the reference (``tests/gekko_models/test_casadi_leg.py`` holds this backend to it).
+parameters (:class:`CasadiLegSolver`). GEKKO stays the reference (``tests/gekko_models/test_casadi_leg.py`` holds
+this backend to it).
 
 **The same equations.** The body axis and the Euler moments are :mod:`gekko_models.rigid_body`'s (eq. 1 / eq.
 11); the thrusts and torques (eq. 2-4) and the translational accelerations are the leg model's arrangement,
@@ -337,7 +338,8 @@ class CasadiLegSolver:
     def solve(self, start: Sequence[float], end: Sequence[float], *, name: str = "leg") -> LegSolution:
         """Solve the leg from rest at ``start`` to rest at ``end`` as :func:`gekko_models.leg.solve_leg` does: the
         feasibility check of eq. 12 before any solve (:class:`InputError`), one retry from the same start guess with
-        four times the iterations (GEKKO retries from a cold start), and the physical checks of the answer (the hover bound or energy floor, eq. 13's end
+        four times the iterations (GEKKO retries from a cold start), and the physical checks of the answer (the hover
+        bound or energy floor, eq. 13's end
         position, eq. 12's rotor bounds); :class:`LegSolveError` names the leg when both attempts fail."""
         s = self.settings
         p0, p1 = np.asarray(start, float), np.asarray(end, float)

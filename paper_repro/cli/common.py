@@ -56,7 +56,8 @@ def add_leg_options(p: argparse.ArgumentParser, defaults: LegDefaults = LegDefau
                         f"{defaults.params_note}); the output names the vehicle used")
     p.add_argument("--nodes", type=int, default=LegSettings.nodes,
                    help=f"time points per leg solve (default %(default)s), at most {max_leg_nodes(1)} here: about "
-                        f"{config.gigabytes(solver_bytes_per_node(LegSettings.collocation))} of solver memory each, out of the memory available "
+                        f"{config.gigabytes(solver_bytes_per_node(LegSettings.collocation))} of solver memory each, "
+                        "out of the memory available "
                         "(divided among the solves that run at once)")
     add_wind_option(p, "; needs --energy-model realistic, the paper's models have no drag")
 

@@ -188,7 +188,8 @@ class PlanOptions:
     paper's (and with ``speed_mps`` or a sweep, which fly one V_k); ``leg_solver`` 'auto' is CasADi with the
     realistic model and GEKKO with the paper's (whose plans it leaves exactly as they were).
     ``speed_mps`` None: ``PLAN_DEFAULTS.speed_mps``, or the sweep's when ``pareto_speeds`` asks for one (the two
-    exclude each other); the optimal profile's V_k is the autopilot's horizontal speed limit; ``height_m`` None: ``PLAN_DEFAULTS.height_m`` (``takeoff`` and ``height_m`` are for
+    exclude each other); the optimal profile's V_k is the autopilot's horizontal speed limit; ``height_m`` None:
+    ``PLAN_DEFAULTS.height_m`` (``takeoff`` and ``height_m`` are for
     GeoJSON/CSV fields only, a YAML map places its points itself); ``objective`` chooses the sweep's point
     (``pareto.parse_objective``); ``reserve`` is checked where it is kept, by ``FlightSpec``."""
     field: Path

@@ -67,7 +67,8 @@ STEPS: dict[str, dict[str, dict]] = {
     # (--scheduler), --neighbours candidate legs; a size past timeout_s (or failing) stops the larger ones; the
     # route's gap to the 1-tree bound up to gap_up_to plots; the take-off is the generator's, at the field's corner
     # (in the middle it can fall within a metre of a plot, below the surrogate's design legs' reach); extra_args:
-    # options beyond the defaults, the same at every size so that the sizes differ only in size: the surrogate, and a pack of twice the Phantom 2's 5.2 Ah (the 2000-plot field spans about 250 x
+    # options beyond the defaults, the same at every size so that the sizes differ only in size: the surrogate, and a
+    # pack of twice the Phantom 2's 5.2 Ah (the 2000-plot field spans about 250 x
     # 280 m: from the corner its far plots, 510 m away, are out of one 5.2 Ah pack's reach there and back at 2 m/s)
     "scaling": {"full": {"plots": (50, 100, 200, 500, 1000, 2000), "seed": 0, "workers": 2, "neighbours": 6,
                          "timeout_s": 3600, "gap_up_to": 2000,

@@ -26,7 +26,8 @@ CAPACITY = "6"        # Ah: the shipped pack shape, large enough for every plot 
 # These tests were written for reference [8]'s vehicle on the shipped 3S pack at 1 m/s with the paper's energy model:
 # pin them, so that they do not depend on plan's field defaults (the IRIS, realistic, each leg's optimal profile).
 # They land at the take-off point (--end land): a 30 m RTL costs [8]'s 734 W vehicle more than this pack holds.
-PINNED = {"--energy-model": "paper", "--params": str(config.REFERENCE_VEHICLE), "--battery": str(config.PARAMS_DIR / "battery_3s.yaml"),
+PINNED = {"--energy-model": "paper", "--params": str(config.REFERENCE_VEHICLE),
+          "--battery": str(config.PARAMS_DIR / "battery_3s.yaml"),
           "--speed": "1", "--end": "land"}
 
 

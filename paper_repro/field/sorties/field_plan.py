@@ -54,7 +54,8 @@ def plan_field(mission: MissionMap, spec: FlightSpec, soc0: float = 1.0, *,
     search finds no routes within the budgets, the split is made instead and ``split_of`` says so).
 
     With free-time legs (``spec.settings.limits``) each leg is flown, simulated and exported at its own speed
-    (:func:`with_leg_speeds`; ``FieldPlan.spec`` carries them). The legs to and from the start are solved first so that an unreachable plot is reported before the rest of
+    (:func:`with_leg_speeds`; ``FieldPlan.spec`` carries them). The legs to and from the start are solved first so
+    that an unreachable plot is reported before the rest of
     the matrix is computed."""
     settings = spec.settings
     soc0 = check_soc(soc0, "initial battery SoC")     # before the leg costs, the first use of the pack

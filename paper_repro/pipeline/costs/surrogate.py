@@ -377,7 +377,8 @@ class MeanPowerSurrogate:
         lo, hi = self.length_range
         where = f"{self.heading_nodes} courses round the circle (wind)" if self.circle else (
             f"{self.heading_nodes} headings")
-        line = (f"surrogate leg costs ({'optimal profile' if self.limits else f'{self.speed:g} m/s'}) fitted to {len(self.fit_points)} exact solves ({lo:.4g}-"
+        profile = "optimal profile" if self.limits else f"{self.speed:g} m/s"
+        line = (f"surrogate leg costs ({profile}) fitted to {len(self.fit_points)} exact solves ({lo:.4g}-"
                 f"{hi:.4g} m in {len(self.pieces)} piece{'s' if len(self.pieces) > 1 else ''}, {where}): worst "
                 f"held-out error {100 * self.max_error:.2g} % of the leg energy and "
                 f"{100 * self.max_duration_error:.2g} % of its duration over {len(self.held_out)} held-out solves")
@@ -472,8 +473,8 @@ def _fit_mean_power(vehicle: Vehicle, settings: LegSettings, height: float, desi
         key=key, length_range=(lo, hi), height=height, symmetric_xy=symmetric_xy, circle=circle,
         limits=None if limits is None else (limits.speed_max_mps, limits.accel_max_mps2, limits.climb_max_mps,
                                             limits.descent_max_mps),
-        speed=settings.speed, pt=settings.pt, heading_nodes=design.circle_headings if circle else design.headings, pieces=(),
-        fit_points=(), held_out=())
+        speed=settings.speed, pt=settings.pt, heading_nodes=design.circle_headings if circle else design.headings,
+        pieces=(), fit_points=(), held_out=())
     pieces = []
     for (a, b, n), fit in zip(spans, fits):
         d, th = np.array([x for x, _ in fit]), np.array([y for _, y in fit])
