@@ -8,8 +8,9 @@ every sortie flown by the full simulation):
 (c) the energy-optimal tour (least eq. 14 energy of the optimal profile's legs), each leg at its optimal duration.
 
 The leg costs come from the mean-power surrogate (``costs.surrogate.MeanPowerSurrogate``; its worst held-out error
-is printed for every fit), on the plan's candidate legs. Written: ``results/profile_study.csv`` and a Markdown
-table on stdout (docs/what-real-physics-changes.md holds the run quoted there).
+is printed for every fit), on the plan's candidate legs. Written: ``results/profile_study.csv``,
+``results/profile_study.png`` (the energies as bars) and a Markdown table on stdout (docs/what-real-physics-changes.md
+holds the run quoted there).
 
     python scripts/profile_study.py [--fields rice_trial_60,trial_200] [--winds 0,5@0,5@90,5@180,5@270]
 """
@@ -19,6 +20,7 @@ import argparse
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 
 from gekko_models import LegSettings, Vehicle, Wind, load_params
@@ -98,6 +100,30 @@ def markdown(df: pd.DataFrame) -> str:
     return "\n".join([head, *rows])
 
 
+def figure(df: pd.DataFrame, path) -> None:
+    """Bars of the simulated energy of (a), (b) and (c) per field and wind, each labelled with its sorties."""
+    import matplotlib.pyplot as plt
+
+    fields = list(dict.fromkeys(df.field))
+    fig, axes = plt.subplots(1, len(fields), figsize=(6.5 * len(fields), 4.2), squeeze=False)
+    labels = {"a": "(a) shortest order, 2 m/s", "b": "(b) shortest order, optimal profiles",
+              "c": "(c) energy order, optimal profiles"}
+    for ax, field in zip(axes[0], fields):
+        rows = df[df.field == field].reset_index(drop=True)
+        x = np.arange(len(rows))
+        for k, (plan, label) in enumerate(labels.items()):
+            bars = ax.bar(x + (k - 1) * 0.27, rows[f"{plan}_energy_kJ"], 0.27, label=label)
+            ax.bar_label(bars, [f"{int(n)}" for n in rows[f"{plan}_sorties"]], fontsize=7, padding=1)
+        ax.set_xticks(x, [w.replace(" m/s from ", " m/s\nfrom ") for w in rows.wind], fontsize=8)
+        ax.set_title(f"{field}: simulated energy (bar labels: sorties)", fontsize=10)
+        ax.set_ylabel("energy (kJ)")
+        ax.set_ylim(0, 1.4 * float(rows[[f"{p}_energy_kJ" for p in labels]].to_numpy().max()))
+    axes[0][0].legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fields", default="rice_trial_60,trial_200")
@@ -115,6 +141,7 @@ def main() -> int:
     df = pd.DataFrame(rows)
     config.RESULTS_DIR.mkdir(exist_ok=True)
     df.to_csv(config.RESULTS_DIR / "profile_study.csv", index=False)
+    figure(df, config.RESULTS_DIR / "profile_study.png")
     print(markdown(df))
     return 0
 
