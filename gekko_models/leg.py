@@ -56,15 +56,24 @@ def solve_leg(vehicle: Vehicle, start: Sequence[float], end: Sequence[float],
     (eq. 10-13), by GEKKO or, with ``settings.solver`` 'casadi', by the compiled transcription of
     :mod:`gekko_models.casadi_leg` (one per process and (vehicle, settings)).
 
-    On failure the solve is retried once from a cold start with four times the iterations; if that fails too,
-    :class:`LegSolveError` names the leg and the solver status. Infeasible geometry (a climb the thrust bound of
+    On failure the solve is retried once from a cold start with four times the iterations (CasADi: from the same
+    start, then by GEKKO as above); if that fails too, :class:`LegSolveError` names the leg and the solver status. Infeasible geometry (a climb the thrust bound of
     eq. 12 cannot deliver in the fixed time; with the realistic model, holding position or the leg's mean speed beyond
     the vehicle's tilt or motor limit, ``realistic.check_leg_flight``) raises :class:`InputError` naming the leg
     before any solve.
     """
     if settings.solver == "casadi":
         from .casadi_leg import compiled_solver
-        return compiled_solver(vehicle, settings).solve(start, end, name=name)
+        try:
+            return compiled_solver(vehicle, settings).solve(start, end, name=name)
+        except LegSolveError as compiled:
+            # the reference, from its own start guess, before a leg is called unsolvable: one fixed-time 100 m leg
+            # in a wind hit the compiled problem's iteration cap twice in one run and converged in 50 in the next
+            try:
+                sol = solve_leg(vehicle, start, end, replace(settings, solver="gekko"), name=name)
+            except LegSolveError as reference:
+                raise LegSolveError(name, f"CasADi: {compiled.status}; GEKKO: {reference.status}") from None
+            return replace(sol, retried=True)
     p0, p1 = np.asarray(start, float), np.asarray(end, float)
     d = float(np.linalg.norm(p1 - p0))
     if d <= 0:

@@ -96,7 +96,7 @@ def markdown(df: pd.DataFrame) -> str:
     rows = [f"| {r.field} | {r.wind} | " + " | ".join(
         f"{r[f'{k}_energy_kJ']:.1f} / {r[f'{k}_time_s']:.0f} / {int(r[f'{k}_sorties'])}" for k in "abc")
         + f" | {100 * r.saving_c_vs_a:.1f} % | {100 * r.saving_c_vs_b:.2f} % | "
-        f"{'yes' if r.order_differs else 'no'} ({r.legs_not_shared}) |" for r in df.itertuples()]
+        f"{'yes' if r.order_differs else 'no'} ({r.legs_not_shared}) |" for _, r in df.iterrows()]
     return "\n".join([head, *rows])
 
 

@@ -1,7 +1,8 @@
 """The CasADi backend of the leg problem (gekko_models/casadi_leg.py) held to the GEKKO model: GEKKO's collocation
 (measured on GEKKO itself), the same energies on a set of legs (the paper's model at a fixed 2 m/s, the IRIS with
 the realistic model and a free final time in still air and in a 5 m/s wind) within 0.1 %, answers that hold up in
-the re-integration check, the same energy on identical runs, and a leg it cannot solve named in a LegSolveError.
+the re-integration check, the same energy on identical runs, a leg it cannot solve handed to GEKKO and, failing
+there too, named in a LegSolveError.
 Solves are marked slow."""
 from __future__ import annotations
 
@@ -138,6 +139,22 @@ def test_a_leg_it_cannot_solve_raises_a_leg_solve_error_like_gekko(paper_vehicle
                   lambda: CasadiLegSolver(paper_vehicle, settings).solve(START, PAPER_LEGS[0], name="A->B")):
         with pytest.raises(LegSolveError, match="leg A->B: solver failed twice"):
             solve()
+
+
+@pytest.mark.slow
+def test_a_leg_casadi_cannot_solve_goes_to_gekko_before_it_is_called_unsolvable(paper_vehicle, monkeypatch):
+    settings = LegSettings(speed=2.0, solver="casadi")
+
+    class Stuck:
+        def solve(self, start, end, name):
+            raise LegSolveError(name, "solver failed twice (IPOPT: Maximum_Iterations_Exceeded)")
+
+    monkeypatch.setattr("gekko_models.casadi_leg.compiled_solver", lambda vehicle, s: Stuck())
+    sol = solve_leg(paper_vehicle, START, PAPER_LEGS[0], settings, name="A->B")
+    reference = solve_leg(paper_vehicle, START, PAPER_LEGS[0], dataclasses.replace(settings, solver="gekko"))
+    assert sol.retried and sol.solver == reference.solver == "IPOPT" and sol.energy_J == reference.energy_J
+    with pytest.raises(LegSolveError, match=r"leg A->B: CasADi: solver failed twice .*; GEKKO: solver failed twice"):
+        solve_leg(paper_vehicle, START, PAPER_LEGS[0], dataclasses.replace(settings, max_iter=2), name="A->B")
 
 
 def test_an_infeasible_leg_is_refused_before_any_build(paper_vehicle):
