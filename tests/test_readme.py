@@ -47,6 +47,17 @@ def test_cli_example_runs(command, tmp_path, warm_paper_cache):
     env = {**os.environ, config.CACHE_ENV: str(warm_paper_cache)}
     out = subprocess.run([exe, *args], capture_output=True, text=True, cwd=config.REPO_ROOT, env=env, timeout=900)
     assert out.returncode == 0, out.stderr
+    if args[0] == "plan":     # the figures the README states for its field example are the ones it prints
+        said = re.search(r"flown in one sortie \((\d+) plots, ([\d.]+) kJ simulated, (\d+) s of flight, landing at "
+                         r"([\d.]+) % SoC", " ".join(README.split()))
+        total = re.search(r"total: (\d+) sorties, \d+ battery swaps, ([\d.]+) kJ simulated .*?, ([\d.]+) s flying",
+                          out.stdout)
+        row = re.search(r"^\s+1\s+(\d+)\s+[\d.]+ %\s+([\d.]+) %", out.stdout, flags=re.M)
+        assert said and total and row, out.stdout
+        assert total[1] == "1" and row[1] == said[1]
+        assert float(total[2]) == pytest.approx(float(said[2]), abs=0.05)
+        assert float(total[3]) == pytest.approx(float(said[3]), abs=0.5)
+        assert float(row[2]) == pytest.approx(float(said[4]), abs=0.05)
     for a in args:
         if a.startswith(str(tmp_path)) and a.rsplit(".", 1)[-1] in {"csv", "plan", "waypoints", "kml"}:
             stem, ext = a.rsplit(".", 1)
