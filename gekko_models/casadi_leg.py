@@ -51,6 +51,11 @@ from .validation import InputError, LegSolveError
 from .vehicle import Vehicle
 
 SOLVER_NAME = "CasADi/IPOPT"
+# The retry's barrier strategy: fixed-time realistic legs of about 100 m at 2 m/s in a 5 m/s wind converge to
+# within 2e-4 at iteration 100 under IPOPT's monotone strategy, then diverge when the barrier parameter drops to
+# its last value and stop at the cap (2 of 7 such legs measured; 1600 iterations did not help); the adaptive
+# strategy solves both in 44 and 149 iterations (and fails one the monotone one solves: hence a retry, not a default).
+RETRY_OPTIONS = {"mu_strategy": "adaptive"}
 STATES = 17   # x, y, z, velocity, phi, theta, psi, their rates, omega_1..4, E
 
 
@@ -161,7 +166,7 @@ class _Compiled:
     """One compiled problem: IPOPT on it (and with four times the iterations, for the retry), the start guess and
     the read-out as functions of the parameters and the solution."""
 
-    solvers: dict[int, Any]               # max_iter -> nlpsol
+    solvers: dict[str, Any]               # "first" / "retry" -> nlpsol (RETRY_OPTIONS)
     guess: Any                            # Function p -> x0
     read: Any                             # Function (x, p) -> (E(t_f), t_f, position, attitude, omega, power)
     lbx: np.ndarray
@@ -289,9 +294,9 @@ def _transcribe(vehicle: Vehicle, settings: LegSettings, horizontal: bool) -> _C
                                               "linear_solver": "mumps",
                                               "mumps_scaling": 8}}   # MUMPS' default scaling stalled a 6 m leg
     problem = {"x": x, "p": P, "f": E_end, "g": ca.vertcat(*nlp.g)}
-    solvers = {it: ca.nlpsol("leg", "ipopt", problem,
-                             {**options, "ipopt": {**options["ipopt"], "max_iter": it}})
-               for it in (s.max_iter, 4 * s.max_iter)}
+    solvers = {attempt: ca.nlpsol("leg", "ipopt", problem, {**options, "ipopt": {**options["ipopt"], **extra}})
+               for attempt, extra in (("first", {"max_iter": s.max_iter}),
+                                      ("retry", {"max_iter": 4 * s.max_iter, **RETRY_OPTIONS}))}
     at = grid.points
     read = ca.Function("read", [x, P], [E_end, tf, X[0:3, at], X[6:9, at], X[12:16, at], power[at]])
     return _Compiled(solvers=solvers, guess=ca.Function("guess", [P], [ca.vertcat(*nlp.guess)]),
@@ -338,9 +343,9 @@ class CasadiLegSolver:
     def solve(self, start: Sequence[float], end: Sequence[float], *, name: str = "leg") -> LegSolution:
         """Solve the leg from rest at ``start`` to rest at ``end`` as :func:`gekko_models.leg.solve_leg` does: the
         feasibility check of eq. 12 before any solve (:class:`InputError`), one retry from the same start guess with
-        four times the iterations (GEKKO retries from a cold start), and the physical checks of the answer (the hover
-        bound or energy floor, eq. 13's end
-        position, eq. 12's rotor bounds); :class:`LegSolveError` names the leg when both attempts fail."""
+        four times the iterations and IPOPT's adaptive barrier (:data:`RETRY_OPTIONS`; GEKKO retries from a cold
+        start), and the physical checks of the answer (the hover bound or energy floor, eq. 13's end position,
+        eq. 12's rotor bounds); :class:`LegSolveError` names the leg when both attempts fail."""
         s = self.settings
         p0, p1 = np.asarray(start, float), np.asarray(end, float)
         d = float(np.linalg.norm(p1 - p0))
@@ -354,20 +359,20 @@ class CasadiLegSolver:
         tic = time.perf_counter()
         self._iterations = 0
         try:
-            sol = self._attempt(problem, params, s.max_iter, p1)
+            sol = self._attempt(problem, params, "first", p1)
             retried = False
         except _Failed as first:
             try:
-                sol = self._attempt(problem, params, 4 * s.max_iter, p1)
+                sol = self._attempt(problem, params, "retry", p1)
             except _Failed as second:
                 raise LegSolveError(name, f"solver failed twice ({first}; retry with {4 * s.max_iter} "
-                                          f"iterations: {second})") from None
+                                          f"iterations and the adaptive barrier: {second})") from None
             retried = True
         return LegSolution(**sol, solver=SOLVER_NAME, status="optimal", solve_s=time.perf_counter() - tic,
                            retried=retried)
 
-    def _attempt(self, problem: _Compiled, params: np.ndarray, max_iter: int, p1: np.ndarray) -> dict:
-        solver = problem.solvers[max_iter]
+    def _attempt(self, problem: _Compiled, params: np.ndarray, attempt: str, p1: np.ndarray) -> dict:
+        solver = problem.solvers[attempt]
         r = solver(x0=problem.guess_x(params), p=params, lbx=problem.lbx, ubx=problem.ubx, lbg=problem.lbg, ubg=problem.ubg)
         stats = solver.stats()
         self._iterations += int(stats["iter_count"])

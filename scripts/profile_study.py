@@ -138,9 +138,9 @@ def main() -> int:
             rows.append(study(field, wind, engine))
             print(f"{field} {rows[-1]['wind']}: {time.perf_counter() - tic:.0f} s", file=sys.stderr, flush=True)
             engine.models.clear()
-    df = pd.DataFrame(rows)
-    config.RESULTS_DIR.mkdir(exist_ok=True)
-    df.to_csv(config.RESULTS_DIR / "profile_study.csv", index=False)
+            config.RESULTS_DIR.mkdir(exist_ok=True)
+            df = pd.DataFrame(rows)          # written after every row: a run cut short keeps what it measured
+            df.to_csv(config.RESULTS_DIR / "profile_study.csv", index=False)
     figure(df, config.RESULTS_DIR / "profile_study.png")
     print(markdown(df))
     return 0

@@ -142,6 +142,21 @@ def test_a_leg_it_cannot_solve_raises_a_leg_solve_error_like_gekko(paper_vehicle
 
 
 @pytest.mark.slow
+def test_a_leg_the_first_attempt_cannot_solve_is_solved_by_the_adaptive_barrier_retry(iris):
+    # measured: IPOPT's monotone barrier diverges on this fixed-time 100 m leg at 2 m/s in a 5 m/s east wind
+    # (400 and 1600 iterations, GEKKO too); the retry's adaptive barrier solves it
+    # (the answer held up against a leg as long that the first attempt solves: open-loop re-integration of a 72 s
+    # leg drifts by tens of metres either way, its energy and attitude do not)
+    vehicle, end, plain = Vehicle(iris, REALISTIC, Wind(5.0, 90.0)), (92.847036979, 38.458501943, 5.0), (100.5, 0, 5)
+    solver = CasadiLegSolver(vehicle, LegSettings(speed=2.0, solver="casadi"))
+    sol, ref = solver.solve(START, end), solver.solve(START, plain)
+    assert sol.retried and not ref.retried
+    again, ref_again = reintegrate_leg(vehicle, sol, START, end), reintegrate_leg(vehicle, ref, START, plain)
+    assert again.position_error_m <= ref_again.position_error_m and again.attitude_error_rad < 0.02
+    assert abs(again.energy_rel_error) < 5e-3 and sol.energy_J == pytest.approx(ref.energy_J, rel=0.01)
+
+
+@pytest.mark.slow
 def test_a_leg_casadi_cannot_solve_goes_to_gekko_before_it_is_called_unsolvable(paper_vehicle, monkeypatch):
     settings = LegSettings(speed=2.0, solver="casadi")
 
