@@ -13,6 +13,7 @@ is printed for every fit), on the plan's candidate legs. Written: ``results/prof
 holds the run quoted there).
 
     python scripts/profile_study.py [--fields rice_trial_60,trial_200] [--winds 0,5@0,5@90,5@180,5@270]
+    python scripts/profile_study.py --report results/profile_study.csv      # the table and figure again
 """
 from __future__ import annotations
 
@@ -92,11 +93,12 @@ def study(field: str, wind: Wind, engine: SurrogateEngine) -> dict:
 
 def markdown(df: pd.DataFrame) -> str:
     head = ("| field | wind | (a) kJ / s / sorties | (b) kJ / s / sorties | (c) kJ / s / sorties | (c) vs (a) | "
-            "(c) vs (b) | order differs (legs) |\n|---|---|---|---|---|---|---|---|")
+            "(c) vs (b) | order differs (legs) | surrogate worst held-out |\n|---|---|---|---|---|---|---|---|---|")
     rows = [f"| {r.field} | {r.wind} | " + " | ".join(
         f"{r[f'{k}_energy_kJ']:.1f} / {r[f'{k}_time_s']:.0f} / {int(r[f'{k}_sorties'])}" for k in "abc")
         + f" | {100 * r.saving_c_vs_a:.1f} % | {100 * r.saving_c_vs_b:.2f} % | "
-        f"{'yes' if r.order_differs else 'no'} ({r.legs_not_shared}) |" for _, r in df.iterrows()]
+        f"{'yes' if r.order_differs else 'no'} ({r.legs_not_shared}) | {100 * r.surrogate_max_err:.2f} % |"
+        for _, r in df.iterrows()]
     return "\n".join([head, *rows])
 
 
@@ -129,8 +131,14 @@ def main() -> int:
     ap.add_argument("--fields", default="rice_trial_60,trial_200")
     ap.add_argument("--winds", default="0,5@0,5@90,5@180,5@270", help="SPEED[@FROM],... (m/s, degrees)")
     ap.add_argument("--cache-dir", default=str(config.RESULTS_DIR / "cache"))
+    ap.add_argument("--report", metavar="CSV", help="only the table and the figure of a finished run's CSV")
     args = ap.parse_args()
-    engine = SurrogateEngine(cache_dir=config.RESULTS_DIR / "cache" if args.cache_dir is None else args.cache_dir)
+    if args.report:
+        df = pd.read_csv(args.report)
+        figure(df, config.RESULTS_DIR / "profile_study.png")
+        print(markdown(df))
+        return 0
+    engine = SurrogateEngine(cache_dir=args.cache_dir)
     rows = []
     for field in args.fields.split(","):
         for wind in _winds(args.winds):
