@@ -403,7 +403,8 @@ class PlanResult:
         out["leg_costs"] = "surrogate" if self.surrogates else "exact"
         out["surrogate"] = [{"fit_solves": len(m.fit_points), "held_out_solves": len(m.held_out),
                              "length_range_m": list(m.length_range), "max_held_out_error": m.max_error,
-                             **({"max_held_out_duration_error": m.max_duration_error}
+                             **({"max_held_out_duration_error": m.max_duration_error,
+                                 "unsolved_held_out": list(m.unsolved_held_out)}
                                 if isinstance(m, MeanPowerSurrogate) else {})}
                             for m in self.surrogates]
         if timing is not None:

@@ -60,3 +60,39 @@ def test_the_surrogate_matches_exact_solves_of_legs_it_did_not_see(iris, tmp_pat
     assert fitted.duration_s.to_numpy() == pytest.approx(exact.duration_s.to_numpy(), rel=1e-3)
     with pytest.raises(InputError, match="surrogate covers legs of"):     # no extrapolation
         model.energy([model.length_range[1] * 1.01], [0.0])
+
+
+@pytest.mark.slow
+def test_a_held_out_leg_no_solver_solves_is_left_out_and_named_a_fit_leg_stops_the_fit(iris, tmp_path, monkeypatch):
+    from gekko_models import LegSolveError
+
+    vehicle, mission = Vehicle(iris, REALISTIC), _field()
+    design = SurrogateDesign(lengths=3, headings=2)
+    lo, hi = level_lengths(mission)
+    engine = SurrogateEngine(cache_dir=tmp_path, progress=False, design=design, workers=1)
+    exact = engine.exact()
+    plain_solve = type(exact).solve
+
+    def failing(self, vehicle, settings, problems, *, failures=None, stuck=""):
+        bad = {k for k, (_, name) in problems.items() if stuck in name}
+        results, hits = plain_solve(self, vehicle, settings, {k: v for k, v in problems.items() if k not in bad},
+                                    failures=failures)
+        for k in bad:
+            err = LegSolveError(problems[k][1], "solver failed twice")
+            if failures is None:
+                raise err
+            failures[k] = err
+        return results, hits
+
+    # the longest leg between the fitted headings (0 and 90 deg) is held out; the shortest at 0 deg is fitted
+    monkeypatch.setattr(type(exact), "solve",
+                        lambda self, *a, **k: failing(self, *a, **k, stuck=f"{hi * (1 + 1e-6):.4g} m at 45 deg"))
+    engine.costs(mission, vehicle, OPTIMAL, legs=[("S", "P0")])
+    (model,) = engine.used_models()
+    assert model.unsolved_held_out == (f"surrogate design leg {hi * (1 + 1e-6):.4g} m at 45 deg",)
+    assert "1 more held out that no solver could solve, not counted" in model.describe()
+    monkeypatch.setattr(type(exact), "solve",
+                        lambda self, *a, **k: failing(self, *a, **k, stuck=f"{lo * (1 - 1e-6):.4g} m at 0 deg"))
+    with pytest.raises(LegSolveError, match="at 0 deg"):
+        SurrogateEngine(cache_dir=tmp_path / "b", progress=False, design=design, workers=1).costs(
+            mission, vehicle, OPTIMAL, legs=[("S", "P0")])

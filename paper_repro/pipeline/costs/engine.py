@@ -53,12 +53,14 @@ class LegCostEngine:
         return LegCache(self.cache_dir)
 
     def solve(self, vehicle: Vehicle, settings: LegSettings,
-              problems: Mapping[str, tuple[LegProblem, str]]) -> tuple[dict[str, dict], int]:
+              problems: Mapping[str, tuple[LegProblem, str]], *,
+              failures: dict[str, LegSolveError] | None = None) -> tuple[dict[str, dict], int]:
         """Results of the keyed leg problems ``problems`` (cache key -> (problem, leg name)) and the number of
         cache hits; each result carries ``source`` 'cache' or 'solved'.
 
         Every finished solve is cached at once, so a failure, an interrupt or a lost worker costs only unfinished
-        legs. The first :class:`LegSolveError` is raised after the others have finished. The solves' temporary
+        legs. The first :class:`LegSolveError` is raised after the others have finished, unless ``failures`` is
+        given: then every failure is put there by key and the results lack those keys. The solves' temporary
         folders are under one folder of this run (:func:`.processes.solver_scratch`), removed when they end."""
         cache = self.cache
         results: dict[str, dict] = {}
@@ -78,13 +80,15 @@ class LegCostEngine:
                     for key, out in done:
                         bar.update()
                         if isinstance(out, LegSolveError):
+                            if failures is not None:
+                                failures[key] = out
                             first_error = first_error or out
                             continue
                         cache.put(key, cache_problem(vehicle, todo[key][0], settings), out)
                         results[key] = {**out, "source": "solved"}
             finally:
                 bar.close()
-        if first_error is not None:
+        if first_error is not None and failures is None:
             raise first_error
         return results, hits
 

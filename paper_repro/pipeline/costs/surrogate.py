@@ -323,6 +323,7 @@ class MeanPowerSurrogate:
     pieces: tuple[MeanPowerPiece, ...]
     fit_points: tuple[tuple[float, float, float, float], ...]   # (length m, heading deg, exact E J, exact T s)
     held_out: tuple[tuple[float, float, float, float, float, float], ...]   # (+ predicted E J, predicted T s)
+    unsolved_held_out: tuple[str, ...] = ()  # held-out legs neither solver could solve: left out, named
 
     def shortest_s(self, d: np.ndarray) -> np.ndarray:
         """T_0 (s) of level legs of lengths ``d`` (m)."""
@@ -382,6 +383,9 @@ class MeanPowerSurrogate:
                 f"{hi:.4g} m in {len(self.pieces)} piece{'s' if len(self.pieces) > 1 else ''}, {where}): worst "
                 f"held-out error {100 * self.max_error:.2g} % of the leg energy and "
                 f"{100 * self.max_duration_error:.2g} % of its duration over {len(self.held_out)} held-out solves")
+        if self.unsolved_held_out:
+            line += (f" ({len(self.unsolved_held_out)} more held out that no solver could solve, not counted: "
+                     f"{'; '.join(self.unsolved_held_out)})")
         if self.max_error > TARGET_ERROR:
             line += f"; ABOVE the {100 * TARGET_ERROR:g} % target, prefer exact costs"
         return line
@@ -460,15 +464,25 @@ def _fit_mean_power(vehicle: Vehicle, settings: LegSettings, height: float, desi
     symmetric_xy, circle = p.Ix == p.Iy, vehicle.wind != Wind()
     spans = _pieces(lo, hi, limits, settings.pt, design.lengths)
     fits, held_pts = _mean_power_design(spans, circle, symmetric_xy, design)
-    problems, keys = {}, []
+    problems, keys = {}, {}
     for d, th in [pt for fit in fits for pt in fit] + held_pts:
         prob = canonical_leg(vehicle, (0.0, 0.0, height), (d * math.cos(th), d * math.sin(th), height))
         k = cache_key(vehicle, prob, settings)
         problems[k] = (prob, f"surrogate design leg {d:.4g} m at {math.degrees(th):.4g} deg")
-        keys.append(k)
-    results, hits = engine.solve(vehicle, settings, problems)
-    exact = {pt: (results[k]["energy_J"], results[k]["duration_s"])
-             for pt, k in zip([pt for fit in fits for pt in fit] + held_pts, keys)}
+        keys[(d, th)] = k
+    # a fit point the solvers cannot solve stops the fit; a held-out one is left out of the check, and said
+    failures: dict = {}
+    results, hits = engine.solve(vehicle, settings, problems, failures=failures)
+    fit_keys = {keys[pt] for fit in fits for pt in fit}
+    failed_fit = [e for k, e in failures.items() if k in fit_keys]
+    if failed_fit:
+        raise failed_fit[0]
+    unsolved = tuple(sorted(problems[k][1] for k in failures))
+    held_pts = [pt for pt in held_pts if keys[pt] not in failures]
+    if not held_pts:
+        raise next(iter(failures.values()))
+    exact = {pt: (results[keys[pt]]["energy_J"], results[keys[pt]]["duration_s"])
+             for pt in [pt for fit in fits for pt in fit] + held_pts}
     model = MeanPowerSurrogate(
         key=key, length_range=(lo, hi), height=height, symmetric_xy=symmetric_xy, circle=circle,
         limits=None if limits is None else (limits.speed_max_mps, limits.accel_max_mps2, limits.climb_max_mps,
@@ -490,7 +504,7 @@ def _fit_mean_power(vehicle: Vehicle, settings: LegSettings, height: float, desi
     model = dataclasses.replace(
         model, fit_points=tuple((x, math.degrees(y), *map(float, exact[(x, y)])) for fit in fits for x, y in fit),
         held_out=tuple((x, math.degrees(y), *map(float, exact[(x, y)]), float(q), float(r))
-                       for (x, y), q, r in zip(held_pts, pe, pt_)))
+                       for (x, y), q, r in zip(held_pts, pe, pt_)), unsolved_held_out=unsolved)
     if path is not None:
         raw = dataclasses.asdict(model)
         raw.update(max_held_out_error=model.max_error, max_held_out_duration_error=model.max_duration_error)
@@ -513,6 +527,7 @@ def _load_mean_power(path: Path, key: str) -> MeanPowerSurrogate | None:
                                             tuple(map(float, q["duration_coefficients"]))) for q in vals["pieces"])
         for k in ("fit_points", "held_out"):
             vals[k] = tuple(tuple(map(float, r)) for r in vals[k])
+        vals["unsolved_held_out"] = tuple(map(str, vals["unsolved_held_out"]))
         return MeanPowerSurrogate(**vals)
     except FileNotFoundError:
         return None
