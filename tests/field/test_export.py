@@ -17,6 +17,7 @@ from gekko_models.validation import InputError
 from paper_repro.config import FIELDS_DIR, PAPER_MAP, PARAMS_DIR, REPO_ROOT
 from paper_repro.field.autopilot import DEFAULT_ACCEPT_RADIUS_M, DEFAULT_HOLD_S, FIRMWARES, LegSpeeds, MissionOptions
 from paper_repro.field.export import SortieNote, build_route, export_mission, params_text
+from paper_repro.field.export.kml import xml_text
 from paper_repro.field.geodesy import geodetic_points
 from paper_repro.field.sorties import Sortie
 from paper_repro.field.sources import read_field
@@ -208,6 +209,19 @@ def test_kml_points_and_escaped_ids_for_a_csv_field(tmp_path):
     lon, lat, alt = map(float, placemarks[0].find(f"{KML}Point/{KML}coordinates").text.split(","))
     assert (lat, lon, alt) == pytest.approx((4.3952, -75.1250, 905.0), abs=1e-8)       # absolute: 900 m + 5 m
     assert placemarks[0].find(f".//{KML}Polygon") is None
+
+
+def test_kml_replaces_characters_xml_forbids_with_a_visible_mark(tmp_path):
+    # issue 24 item 3: C0 controls in a plot id were written raw, and strict readers refused the file
+    csv_path = tmp_path / "plots.csv"
+    csv_path.write_text('id,lat,lon\n"o\x01ne",4.3952,-75.1250\n"two\x02",4.3953,-75.1249\n',
+                        encoding="utf-8")
+    f = read_field(csv_path, takeoff=(4.3949, -75.1250, 900.0))
+    out = export_mission(tmp_path / "plots.kml", f.mission, None, speed=1.0)
+    root = ET.parse(out).getroot()                     # expat: strict XML 1.0, it refused the raw controls
+    names = [p.find(f"{KML}name").text for p in root.find(f".//{KML}Folder").findall(f"{KML}Placemark")]
+    assert names == ["o\ufffdne", "two\ufffd"]
+    assert xml_text("a\x0bb\tc\ufffe\n<&>") == "a\ufffdb\tc\ufffd\n<&>"       # tab and newline are XML
 
 
 def test_trajectory_csv_adds_lat_lon_alt(tmp_path, field):

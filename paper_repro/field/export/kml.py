@@ -12,6 +12,7 @@ plan's own numbers (``sorties.Sortie``, the same object the ``--json`` summary p
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -68,6 +69,17 @@ class SortieNote:
                 f"{100 * self.end_soc:.1f} % at landing; {energy}, flight time {m} min {s:02d} s")
 
 
+
+# characters XML 1.0 forbids (C0 controls but tab, newline and return; U+FFFE, U+FFFF; lone surrogates): written
+# raw by ElementTree, they make the file unreadable to every strict reader
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff\ud800-\udfff]")
+
+
+def xml_text(text: str) -> str:
+    """``text`` as XML 1.0 can hold it: each forbidden character replaced by U+FFFD, a visible mark (ElementTree
+    escapes ``<``, ``&`` and quotes itself)."""
+    return _NOT_XML.sub("\ufffd", text)
+
 def altitude_reference(route: MissionRoute) -> tuple[str, float]:
     """(KML altitudeMode, metres to add to a height above take-off) of the module docstring."""
     alt0 = route.home[2]
@@ -90,7 +102,7 @@ def kml_tree(route: MissionRoute, outlines: Outlines | None = None,
     def sub(parent: ET.Element, tag: str, text: str | None = None) -> ET.Element:
         el = ET.SubElement(parent, f"{{{KML_NS}}}{tag}")
         if text is not None:
-            el.text = text
+            el.text = xml_text(text)
         return el
 
     def coords(points: Iterable[tuple[float, float, float]]) -> str:
