@@ -16,6 +16,7 @@ import yaml
 # inputs fewer; Python's parsers recurse once or more per level and overflow the interpreter's stack (1000 frames)
 # at a few hundred levels, so deeper input is refused before it is parsed.
 MAX_NESTING = 64
+MAX_YAML_VALUES = 100_000   # values of a YAML document with its aliases expanded (a 1 KB alias bomb has 9^9)
 
 
 class InputError(ValueError):
@@ -66,11 +67,34 @@ class _InputYAMLError(yaml.MarkedYAMLError):
     """A well-formed YAML document that is still refused (duplicate key, too deep)."""
 
 
+def _expanded_values(node: yaml.Node, memo: dict[int, int]) -> int:
+    """The number of values under ``node`` with every alias expanded, counted once per distinct node (so a
+    document of nested aliases is measured in time linear in its size, not in its expansion)."""
+    if id(node) not in memo:
+        memo[id(node)] = 0      # a node reached again inside itself (a recursive alias) adds nothing more
+        if isinstance(node, yaml.MappingNode):
+            count = sum(_expanded_values(k, memo) + _expanded_values(v, memo) for k, v in node.value)
+        elif isinstance(node, yaml.SequenceNode):
+            count = sum(_expanded_values(v, memo) for v in node.value)
+        else:
+            count = 0
+        memo[id(node)] = 1 + count
+    return memo[id(node)]
+
+
 class _StrictLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses a mapping key given twice (where YAML would silently keep the last) and
-    nesting deeper than :data:`MAX_NESTING` (before the recursive composer overflows the stack)."""
+    """``yaml.SafeLoader`` that refuses a mapping key given twice (where YAML would silently keep the last),
+    nesting deeper than :data:`MAX_NESTING` (before the recursive composer overflows the stack) and a document
+    whose aliases expand it beyond :data:`MAX_YAML_VALUES` values (an alias bomb: any use of it would hang)."""
 
     _depth = 0
+
+    def compose_document(self):
+        node = super().compose_document()
+        if node is not None and _expanded_values(node, {}) > MAX_YAML_VALUES:
+            raise _InputYAMLError(problem=f"its aliases expand it to more than {MAX_YAML_VALUES} values",
+                                  problem_mark=node.start_mark)
+        return node
 
     def compose_node(self, parent, index):
         if self._depth >= MAX_NESTING:

@@ -65,6 +65,8 @@ def _set(row: int, col: int, value: str):
 
 
 DEEP = 200_000
+ALIAS_BOMB = 'a: &a ["x","x","x","x","x","x","x","x","x"]\n' + "".join(
+    f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join(['*' + chr(97 + i)] * 9)}]\n" for i in range(8)) + "name: *i\n"
 PAPER_MAP = str(config.PAPER_MAP)
 OK_FIELD = _field(_point("A"), _point("B", lon=0.0003))
 
@@ -129,6 +131,15 @@ CASES = {
     "reproduce --workers 0": (["reproduce", "--workers", "0", "--out", "@out/"], {}, ["--workers", "0"]),
     "reproduce --workers -5": (["reproduce", "--workers", "-5", "--out", "@out/"], {}, ["--workers", "-5"]),
     # --- what used to end in a traceback --------------------------------------------------------------------------
+    # a YAML alias bomb (issue 24): 333 bytes whose name expands to 9^9 strings; it hung every command
+    "map alias bomb": (["route", "@m.yaml", "--costs", "@c.csv"], {"m.yaml": ALIAS_BOMB,
+                                                                  "c.csv": "waypoint_i,cost_J,waypoint_f\n"},
+                       ["m.yaml", "its aliases expand it to more than 100000 values"]),
+    "vehicle alias bomb": (["power", "--params", "@p.yaml"], {"p.yaml": ALIAS_BOMB},
+                           ["p.yaml", "its aliases expand it to more than 100000 values"]),
+    "battery alias bomb": (["plan", "@f.geojson", "--battery", "@b.yaml", "--no-cache"],
+                           {"f.geojson": OK_FIELD, "b.yaml": ALIAS_BOMB},
+                           ["b.yaml", "its aliases expand it to more than 100000 values"]),
     "map nested 200 000 deep": (
         ["route", "@m.yaml", "--costs", "@c.csv"], {"m.yaml": "name: deep\nstart: " + "[" * DEEP + "\n",
                                                     "c.csv": "waypoint_i,cost_J,waypoint_f\n"},
