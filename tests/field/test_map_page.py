@@ -226,7 +226,12 @@ def test_page_in_chromium(planned, browser):
     SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOT))
     assert SCREENSHOT.stat().st_size > 10_000
-    # on screen, every route line starts and ends on the H marker's centre (within ON_POINT_M at this zoom)
+    # on screen, every route line starts and ends on the H marker's centre (within ON_POINT_M at this zoom),
+    # measured once the map has settled: fitBounds can still be animating the zoom when the routes first show
+    map_name = re.search(r"var (map_\w+) = L\.map\(", (out / "paper.html").read_text(encoding="utf-8")).group(1)
+    page.wait_for_function(f"() => !{map_name}._animatingZoom && !document.querySelector('.leaflet-zoom-anim')"
+                           f" && !({map_name}._panAnim && {map_name}._panAnim._inProgress)")
+    page.wait_for_timeout(300)
     ends = page.evaluate("""() => {
         const box = document.querySelector(".takeoff-marker").getBoundingClientRect();
         const routes = [...document.querySelectorAll("path.sortie-route")].map(p => {
@@ -236,7 +241,6 @@ def test_page_in_chromium(planned, browser):
         });
         return {home: [box.x + box.width / 2, box.y + box.height / 2], routes: routes};
     }""")
-    map_name = re.search(r"var (map_\w+) = L\.map\(", (out / "paper.html").read_text(encoding="utf-8")).group(1)
     zoom = page.evaluate(f"() => {map_name}.getZoom()")
     lat0 = mission.origin.lat
     px_per_m = 2 ** (zoom + 8) / (EARTH_CIRCUMFERENCE_M * math.cos(math.radians(lat0)))
