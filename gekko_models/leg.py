@@ -57,7 +57,8 @@ def solve_leg(vehicle: Vehicle, start: Sequence[float], end: Sequence[float],
     :mod:`gekko_models.casadi_leg` (one per process and (vehicle, settings)).
 
     On failure the solve is retried once from a cold start with four times the iterations (CasADi: from the same
-    start, then by GEKKO as above); if that fails too, :class:`LegSolveError` names the leg and the solver status. Infeasible geometry (a climb the thrust bound of
+    start, then by GEKKO as above); if that fails too, :class:`LegSolveError` names the leg and the solver status.
+    Infeasible geometry (a climb the thrust bound of
     eq. 12 cannot deliver in the fixed time; with the realistic model, holding position or the leg's mean speed beyond
     the vehicle's tilt or motor limit, ``realistic.check_leg_flight``) raises :class:`InputError` naming the leg
     before any solve.
@@ -67,8 +68,9 @@ def solve_leg(vehicle: Vehicle, start: Sequence[float], end: Sequence[float],
         try:
             return compiled_solver(vehicle, settings).solve(start, end, name=name)
         except LegSolveError as compiled:
-            # the reference, from its own start guess, before a leg is called unsolvable: one fixed-time 100 m leg
-            # in a wind hit the compiled problem's iteration cap twice in one run and converged in 50 in the next
+            # the reference, from its own start guess, before a leg is called unsolvable (fixed-time legs of about
+            # 100 m at 2 m/s in a 5 m/s wind are IPOPT's hard case; a tiny change of the end point turns 311
+            # iterations into more than 400)
             try:
                 sol = solve_leg(vehicle, start, end, replace(settings, solver="gekko"), name=name)
             except LegSolveError as reference:
